@@ -7,4 +7,4 @@ target_px: null
 working_distance:
   default: 0.30
   d435: 0.30
-  aca2040: 0.45
+  aca2040: 0.55
