@@ -15,7 +15,7 @@ import numpy as np
 from .config import check_keys, mapping, number, positive
 from .errors import ConfigError
 
-_KEYS = {"name", "width", "height", "fx", "fy", "cx", "cy", "fps", "description", "lens", "shutter", "servo"}
+_KEYS = {"name", "width", "height", "fx", "fy", "cx", "cy", "fps", "description", "lens", "shutter", "servo", "exposure"}
 
 
 @dataclass(frozen=True)
@@ -28,8 +28,9 @@ class Camera:
         cx, cy: principal point (px).
         fps: frame rate (Hz); the detection period is ``T_D = 1 / fps``.
 
-    Optional YAML keys: ``name``, ``description``, ``lens``, ``shutter`` (documentation only) and
-    ``servo`` (pipeline parameters for this camera, e.g. ``U_r`` in its pixels).
+    Optional YAML keys: ``name``, ``description``, ``lens``, ``shutter`` (documentation only),
+    ``servo`` (pipeline parameters for this camera, e.g. ``U_r`` in its pixels) and ``exposure``
+    (s, for the renderer's motion blur; read by the simulation, not by this class).
         name: a label.
     """
 

@@ -56,7 +56,7 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--initial", default="large", help="small | large | DX_MM,DY_MM,DPHI_DEG (--initial=-30,20,5 if negative)")
     s.add_argument("--index", type=int, default=0, help="run of the initial-error set, 0-10")
     s.add_argument("--planner", default=None, help="joint | cartesian (default: joint)")
-    s.add_argument("--detector", default=None, help="oracle (classical and cnn need rendered images: not in this version)")
+    s.add_argument("--detector", default=None, help="oracle (default) | classical | cnn")
     s.add_argument("--duration", type=float, default=None, help="seconds (default 20)")
     s.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -67,6 +67,49 @@ def _parser() -> argparse.ArgumentParser:
     c = sub.add_parser("check-robot", help="load a robot and report DoF, limits, camera pose at home and problems")
     _robot_args(c)
     c.add_argument("--json", action="store_true", help="print the report as JSON")
+
+    ds = sub.add_parser("dataset", help="rendered datasets in the YOLO-OBB format")
+    dsub_ = ds.add_subparsers(dest="dataset_command", required=True, parser_class=_Parser)
+    e = dsub_.add_parser("export", help="render images of a task and write YOLO-OBB labels")
+    e.add_argument("--task", required=True, help=f"task ({', '.join(available('tasks'))}) or a task YAML")
+    e.add_argument("--scene", default="clutter", help="normal | clutter (default clutter)")
+    e.add_argument("--n", type=int, required=True, help="number of images")
+    e.add_argument("--cameras", default="d435,aca2040", help="camera names or YAMLs, taken in turn (default d435,aca2040)")
+    e.add_argument("--initial", default="any", help="any (target anywhere, any yaw) | large (within the large initial error)")
+    e.add_argument("--split", action="store_true", help="write train/ and val/ (75/25) instead of a flat folder")
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--out", required=True, help="dataset folder (DIR/images, DIR/labels)")
+    e.add_argument("--quiet", action="store_true")
+
+    t = sub.add_parser("train", help="train the OBB network on a YOLO-OBB folder (rendered or your own labelled images)")
+    t.add_argument("--data", required=True, help="dataset folder (flat: split 75/25 here; or train/ and val/)")
+    t.add_argument("--out", required=True, help="weights file to write (.pt)")
+    t.add_argument("--epochs", type=int, default=100, help="passes over the training images (default 100)")
+    t.add_argument("--batch", type=int, default=16, help="images per step (default 16)")
+    t.add_argument("--lr", type=float, default=0.01, help="SGD learning rate (default 0.01)")
+    t.add_argument("--val", type=float, default=0.25, help="validation share of a flat folder (default 0.25)")
+    t.add_argument("--init", default=None, help="start from a weights file or a task's shipped weights (e.g. dsub)")
+    t.add_argument("--task", default=None, help="task name stored in the weights (default: the folder's name)")
+    t.add_argument("--threads", type=int, default=None, help="torch threads (default: all cores)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--quiet", action="store_true")
+
+    ev = sub.add_parser("eval-detector", help="mAP50, mAP50-95, detection rate, centre/angle errors and latency on a folder")
+    ev.add_argument("--model", required=True, help="weights file, a task with shipped weights (dsub, horse), or classical")
+    ev.add_argument("--data", required=True, help="YOLO-OBB folder (its val/ split if it has one, else every image)")
+    ev.add_argument("--task", default=None, help="task for --model classical (its aspect)")
+    ev.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    ev.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+
+    dt = sub.add_parser("detect", help="run a detector on a video or an image folder: CSV of OBBs and an annotated video")
+    src = dt.add_mutually_exclusive_group(required=True)
+    src.add_argument("--video", help="video file (anything OpenCV reads)")
+    src.add_argument("--images", help="folder of images, in name order")
+    dt.add_argument("--model", required=True, help="weights file, a task with shipped weights, or classical")
+    dt.add_argument("--task", default=None, help="task for --model classical")
+    dt.add_argument("--fps", type=float, default=30.0, help="frame rate for --images (default 30)")
+    dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")
+    dt.add_argument("--quiet", action="store_true")
 
     d = sub.add_parser("demo", help="UR5e, dsub, large initial error, both planners side by side")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
@@ -180,9 +223,57 @@ def cmd_demo(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_dataset(a: argparse.Namespace) -> int:
+    from .experiments.detection import export_dataset
+    n = export_dataset(a.task, a.scene, a.n, a.out, [c for c in a.cameras.split(",") if c], a.seed, a.initial, a.split,
+                       a.quiet)
+    if not a.quiet:
+        print(f"wrote {n} images and labels under {a.out}")
+    return EXIT_OK
+
+
+def cmd_train(a: argparse.Namespace) -> int:
+    from .experiments.detection import format_summary, train_folder
+    fig = train_folder(a.data, a.out, epochs=a.epochs, batch=a.batch, lr=a.lr, init=a.init, val_fraction=a.val,
+                       seed=a.seed, threads=a.threads, task=a.task, quiet=a.quiet)
+    print(f"trained on {fig['train_images']} images in {fig['minutes']:.1f} min, loss {fig['loss_first']:.3f} -> "
+          f"{fig['loss_last']:.3f}; wrote {a.out}")
+    if fig.get("val_images"):
+        print(f"validation ({fig['val_images']} images):")
+        print(format_summary(fig))
+    return EXIT_OK
+
+
+def cmd_eval(a: argparse.Namespace) -> int:
+    import torch
+    from .experiments.detection import eval_indices, evaluate, format_summary, make_detector
+    from .perception.dataset import open_dataset
+    torch.set_num_threads(max(1, a.threads))
+    det = make_detector(a.model, a.task)
+    if hasattr(det, "threads"):
+        det.threads = max(1, a.threads)
+    ds = open_dataset(a.data)
+    idx = eval_indices(ds)
+    s = evaluate(det, ds, idx, progress=sys.stderr.isatty()).summary()
+    print(format_summary(s))
+    if a.json:
+        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.json).write_text(json.dumps({"model": a.model, "data": a.data, **s}, indent=2) + "\n")
+    return EXIT_OK
+
+
+def cmd_detect(a: argparse.Namespace) -> int:
+    from .experiments.detection import detect_media
+    s = detect_media(a.model, a.out, video=a.video, images=a.images, task=a.task, fps=a.fps, quiet=a.quiet)
+    print(f"{s['frames']} frames, {s['detected']} with a detection, median {s['median_ms']:.2f} ms; "
+          f"wrote {s['csv']} and {s['video']}")
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    handlers = {"servo": cmd_servo, "check-robot": cmd_check_robot, "demo": cmd_demo}
+    handlers = {"servo": cmd_servo, "check-robot": cmd_check_robot, "demo": cmd_demo, "dataset": cmd_dataset,
+                "train": cmd_train, "eval-detector": cmd_eval, "detect": cmd_detect}
     try:
         return handlers[args.command](args)
     except RavsError as exc:

@@ -17,3 +17,7 @@ class ConfigError(RavsError):
 
 class RobotModelError(RavsError):
     """A robot description cannot be servoed (unknown frame, missing limits, too few DoF...)."""
+
+
+class ImageError(RavsError):
+    """An image given to a detector is not a BGR uint8 H×W×3 array (or cannot be read)."""

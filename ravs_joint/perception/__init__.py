@@ -1,32 +1,91 @@
 """Perception: the OBB type and angle convention, detectors behind one API (DESIGN §7).
 
 ``load_detector(kind, task=..., weights=..., **params)`` returns an object with
-``detect(image) -> OBB | None`` (BGR uint8 H×W×3) — and ``detect_frame(frame)`` for the
-simulated loop. This slice ships the ``oracle``; ``classical`` and ``cnn`` come with images.
+``detect(image) -> OBB | None`` (BGR uint8 H×W×3), ``reset()`` (a new sequence) and
+``detect_frame(frame)`` for the simulated loop:
+
+- ``oracle``: the simulated ground truth plus noise (no image);
+- ``classical``: OpenCV segmentation and a sub-pixel box (:mod:`.classical`);
+- ``cnn``: the two-stage network (:mod:`.cnn`), with the weights shipped for a task
+  (``weights/TASK.pt``) or a file from ``ravs-joint train``.
 """
 
 from __future__ import annotations
 
-from typing import Any
+from pathlib import Path
+from typing import Any, Mapping
 
+from ..config import check_keys, integer, load_named, mapping, positive
 from ..errors import ConfigError
+from .classical import ClassicalDetector, ClassicalParams
 from .obb import OBB
 from .oracle import OracleDetector, OracleParams
 
-DETECTORS = ("oracle",)
+DETECTORS = ("oracle", "classical", "cnn")
+WEIGHTS_DIR = Path(__file__).parent / "weights"
+
+
+def shipped_weights(task: str) -> Path | None:
+    """The packaged weights of ``task``, or None."""
+    p = WEIGHTS_DIR / f"{task}.pt"
+    return p if p.is_file() else None
+
+
+def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn"):
+    from .cnn import CnnParams
+    check_keys(mapping(cfg, where), set(CnnParams.__dataclass_fields__) | {"threads"}, where)
+    vals: dict[str, Any] = {}
+    for k in ("threshold", "presence", "gate"):
+        if k in cfg:
+            vals[k] = positive(cfg[k], f"{where}.{k}")
+    for k in ("track", "tta"):
+        if k in cfg:
+            if not isinstance(cfg[k], bool):
+                raise ConfigError(f"{where}.{k}: expected true or false, got {cfg[k]!r}")
+            vals[k] = cfg[k]
+    if "passes" in cfg:
+        vals["passes"] = integer(cfg["passes"], f"{where}.passes", minimum=1)
+    threads = integer(cfg["threads"], f"{where}.threads", minimum=1) if cfg.get("threads") is not None else 1
+    return CnnParams(**vals), threads
 
 
 def load_detector(kind: str, task: str | None = None, weights: str | None = None, seed: int = 0, **params: Any):
-    """Build a detector by ``kind``.
+    """Build a detector by ``kind`` (``oracle``, ``classical`` or ``cnn``).
+
+    Args:
+        task: a task name (its config gives the classical detector's aspect and the cnn's
+            shipped weights).
+        weights: a weights file for ``cnn`` (overrides the task's shipped weights).
+        seed: the oracle's noise seed.
+        params: the detector's own settings (``OracleParams``, ``ClassicalParams``, ``CnnParams``
+            fields, and ``threads`` for the cnn).
 
     Raises:
-        ConfigError: unknown kind, or a kind that is not available in this version.
+        ConfigError: unknown kind, bad settings, no weights for the task, unreadable weights.
     """
     if kind == "oracle":
         return OracleDetector(OracleParams.from_config(params), seed=seed)
-    if kind in ("cnn", "classical"):
-        raise ConfigError(f"--detector {kind}: not available yet in this version (use --detector oracle)")
+    if kind == "classical":
+        p = dict(params)
+        if "aspect" not in p and task is not None:
+            size = load_named("tasks", task).get("object_size") or [2.4, 1.0]
+            p["aspect"] = float(size[0]) / float(size[1])
+        return ClassicalDetector(ClassicalParams.from_config(p))
+    if kind == "cnn":
+        from .cnn import CnnDetector  # torch is imported only when a network is used
+        if weights is None:
+            if task is None:
+                raise ConfigError("--detector cnn: give a task (shipped weights) or a weights file")
+            name = Path(task).stem if task.endswith((".yaml", ".yml")) else task
+            weights = shipped_weights(name)
+            if weights is None:
+                known = ", ".join(sorted(p.stem for p in WEIGHTS_DIR.glob("*.pt"))) or "none"
+                raise ConfigError(f"--detector cnn: no shipped weights for task '{name}' (shipped: {known}); "
+                                  f"train some with `ravs-joint train` and pass --set detector.weights=FILE")
+        cnn_params, threads = _cnn_params(params)
+        return CnnDetector(weights, cnn_params, threads=threads)
     raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTORS)})")
 
 
-__all__ = ["OBB", "OracleDetector", "OracleParams", "load_detector", "DETECTORS"]
+__all__ = ["OBB", "OracleDetector", "OracleParams", "ClassicalDetector", "ClassicalParams", "load_detector",
+           "shipped_weights", "DETECTORS"]

@@ -1,7 +1,8 @@
 """The multi-rate closed loop (DESIGN §4).
 
 Clock: ticks ``t_k = k·T_R``. Frames are captured at ``i·T_D`` (the robot's pose at that instant,
-interpolated within the tick), detected, and land ``latency`` later; at the first tick at or
+interpolated within the tick; rendered when the detector needs images, blurred by the camera's
+twist), detected, and land ``latency`` later; at the first tick at or
 after a landing the front end normalizes and filters it and the planner re-plans. Every tick
 the planner's command is sent to the simulated robot, which tracks it (ideally, or with a
 first-order lag and dead time) and integrates its joint positions.
@@ -87,6 +88,7 @@ class LoopSpec:
     target_px: np.ndarray
     phi_target: float
     tracking: Tracking = field(default_factory=Tracking)
+    renderer: Any = None      # sim.render.Renderer for image detectors; None = no images (oracle)
 
 
 @dataclass
@@ -136,7 +138,12 @@ def simulate(spec: LoopSpec) -> LoopResult:
             # the robot's actual motion over the tick (lag and dead time included), interpolated
             q_c = robot.integrate(q_prev, robot.difference(q_prev, sim.q) * ((t_c - (t - T_R)) / T_R)) if k > 0 else sim.q
             pose = robot.camera_pose(q_c)
-            view = SimpleNamespace(t=t_c, truth=spec.scene.truth_obb(pose, cam), image=None)
+            image = None
+            if spec.renderer is not None:
+                # motion blur from the camera's actual twist at capture (the robot's velocity)
+                twist = robot.camera_jacobian(q_c) @ sim.velocity
+                image = spec.renderer.render(cam, pose, twist)
+            view = SimpleNamespace(t=t_c, truth=spec.scene.truth_obb(pose, cam), image=image)
             w0 = time.perf_counter()
             obb = spec.detector.detect_frame(view)
             det_seconds.append(time.perf_counter() - w0)

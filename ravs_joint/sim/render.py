@@ -221,7 +221,7 @@ class Renderer:
         if (wt, ht) != (W, H):
             # back to full resolution (cv2.resize keeps pixel centres, as S does)
             table = cv2.resize(table, (W, H), interpolation=cv2.INTER_LINEAR)
-        out = table
+        out = table            # a fresh array: the objects are drawn into it
 
         kernel = _line_kernel(d)
         pad = int(np.ceil(np.hypot(*d))) + 3
@@ -244,29 +244,32 @@ class Renderer:
             T = np.array([[1, 0, -x0c], [0, 1, -y0c], [0, 0, 1.0]])
             roi = (x1c - x0c, y1c - y0c)
             layer = cv2.warpPerspective(lv.bgra, T @ Hs, roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-            bg = out[y0c:y1c, x0c:x1c].astype(np.float32) * (1.0 / 255.0)
+            bg = out[y0c:y1c, x0c:x1c].astype(np.float32)
             if self.look.shadow > 0:
                 Hsh = self._sprite_H(K, pose, lv, xy, yaw, np.array(sh))
                 a_sh = cv2.warpPerspective(lv.alpha, T @ Hsh, roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-                a_sh = cv2.GaussianBlur(a_sh, (0, 0), max(0.5, np.hypot(*sh) * img_ppm))
+                k_sh = 2 * int(max(0.5, np.hypot(*sh) * img_ppm)) + 1
+                a_sh = cv2.stackBlur(a_sh, (k_sh, k_sh)) if k_sh > 1 else a_sh
                 bg *= (1.0 - self.look.shadow * a_sh)[..., None]
             if kernel is not None:
                 layer = cv2.filter2D(layer, -1, kernel, borderType=cv2.BORDER_CONSTANT)
-            comp = bg * (1.0 - layer[..., 3:4]) + layer[..., :3] * light
-            if out is table:
-                out = table.copy()
-            out[y0c:y1c, x0c:x1c] = np.clip(comp * 255.0 + 0.5, 0, 255).astype(np.uint8)
+            bg *= 1.0 - layer[..., 3:4]
+            bg += layer[..., :3] * (light * 255.0)
+            out[y0c:y1c, x0c:x1c] = cv2.convertScaleAbs(bg)     # rounds and saturates to uint8
         return self._add_noise(out, rng)
 
     def _add_noise(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+        """Gaussian sensor noise: a window of a per-size noise bank at a random offset, added as
+        its positive and negative parts with uint8 saturation (two SIMD passes)."""
         sigma = self.look.noise
         if sigma <= 0:
             return img
         H, W = img.shape[:2]
-        key = (H, W)
-        bank = self._noise.get(key)
+        bank = self._noise.get((H, W))
         if bank is None:
-            bank = np.round(np.random.default_rng(self.seed + 1).normal(0, sigma, (H + 61, W + 67, 3))).astype(np.int16)
-            self._noise[key] = bank
+            n = np.round(np.random.default_rng(self.seed + 1).normal(0, sigma, (H + 61, W + 67, 3)))
+            bank = (np.clip(n, 0, 255).astype(np.uint8), np.clip(-n, 0, 255).astype(np.uint8))
+            self._noise[(H, W)] = bank
         oy, ox = int(rng.integers(61)), int(rng.integers(67))
-        return cv2.add(img, bank[oy:oy + H, ox:ox + W], dtype=cv2.CV_8U)
+        pos, neg = bank[0][oy:oy + H, ox:ox + W], bank[1][oy:oy + H, ox:ox + W]
+        return cv2.subtract(cv2.add(img, pos), neg)

@@ -22,12 +22,16 @@ from ..camera import Camera
 from ..config import apply_overrides, check_keys, deep_merge, integer, load_named, load_yaml, mapping, number, numbers, positive
 from ..errors import ConfigError
 from ..experiments.initial import parse_initial
+from ..perception import DETECTORS as DETECTOR_KINDS
 from ..perception import load_detector
 from ..planning import ServoFrontEnd, ServoParams, cartesian_limits_from_config, limit_ratios, make_planner
 from ..planning.limits import LimitRatios, twist_limit_ratios
 from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
+from .clutter import layout
 from .loop import LoopResult, LoopSpec, Tracking, simulate
+from .objects import TARGETS, sprite
+from .render import Appearance, Renderer
 from .scene import Scene
 
 SCENES = ("normal", "clutter")
@@ -116,9 +120,7 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
     check_keys(cfg["task"], _TASK_KEYS, f"task '{task}'")
     if scene not in SCENES:
         raise ConfigError(f"--scene: unknown scene '{scene}' (known: {', '.join(SCENES)})")
-    if scene == "clutter":
-        raise ConfigError("--scene clutter needs rendered images (detectors classical/cnn); the oracle runs the normal scene")
-    cfg["scene"] = {"name": scene}
+    cfg["scene"] = deep_merge(base["scene"], {"name": scene})
     label, (dx, dy, dphi) = parse_initial(initial, index)
     cfg["initial"] = {"set": label, "index": int(index), "dx_mm": dx, "dy_mm": dy, "dphi_deg": dphi}
     cfg["servo"] = deep_merge(deep_merge(base["servo"], cfg["camera"].get("servo") or {}), cfg["robot"].get("servo") or {})
@@ -222,15 +224,39 @@ def build(cfg: dict[str, Any], robot: RobotModel | None = None) -> Built:
     tracking = Tracking(positive(sim.get("lag_tau", 0.0), "sim.lag_tau", allow_zero=True),
                         integer(sim.get("dead_ticks", 0), "sim.dead_ticks", minimum=0))
     det = cfg["detector"]
-    check_keys(det, {"kind", "latency", "oracle"}, "detector")
-    detector = load_detector(str(det["kind"]), task=task.get("name"), seed=run_seed(cfg),
-                             **mapping(det.get("oracle") or {}, "detector.oracle"))
+    check_keys(det, {"kind", "latency", "weights", *DETECTOR_KINDS}, "detector")
+    kind = str(det["kind"])
+    if kind not in DETECTOR_KINDS:
+        raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTOR_KINDS)})")
+    detector = load_detector(kind, task=task.get("name"), weights=det.get("weights"), seed=run_seed(cfg),
+                             **mapping(det.get(kind) or {}, f"detector.{kind}"))
+    renderer = None if kind == "oracle" else scene_renderer(cfg, scene, camera, home)
     cart = cartesian_limits_from_config(cfg["robot"].get("cartesian"))
     planner = make_planner(str(cfg["planner"].get("name", "joint")), robot, cart, T_R, camera.T_D, cfg["planner"])
     spec = LoopSpec(robot, camera, scene, planner, ServoFrontEnd(ServoParams.from_config(cfg["servo"])), detector, T_R,
                     positive(det.get("latency", 0.0), "detector.latency", allow_zero=True),
-                    positive(sim["duration"], "sim.duration"), target_px, phi_target, tracking)
+                    positive(sim["duration"], "sim.duration"), target_px, phi_target, tracking, renderer)
     return Built(robot, spec, cfg, criteria, cart)
+
+
+def scene_renderer(cfg: Mapping[str, Any], scene: Scene, camera: Camera, home) -> Renderer:
+    """The run's rendered scene: its look and (clutter) distractors drawn from the run's seed."""
+    sc = cfg["scene"]
+    check_keys(sc, {"name", "distractors", "exposure"}, "scene")
+    if sc.get("name") not in SCENES:
+        raise ConfigError(f"scene.name: unknown scene '{sc.get('name')}' (known: {', '.join(SCENES)})")
+    model = str(cfg["task"].get("name"))
+    try:
+        sprite(model)
+    except KeyError:
+        raise ConfigError(f"task '{model}': no drawn model of that name to render (known: {', '.join(TARGETS)})") from None
+    rng = np.random.default_rng([run_seed(cfg), 7])
+    exposure = cfg["camera"].get("exposure", sc.get("exposure", 0.004))
+    look = Appearance.random(rng, exposure=positive(exposure, "camera.exposure", allow_zero=True))
+    items = []
+    if sc["name"] == "clutter":
+        items = layout(scene, camera, home, model, rng, n=integer(sc.get("distractors", 5), "scene.distractors", minimum=1))
+    return Renderer(scene, model, items, look, seed=int(rng.integers(1 << 30)))
 
 
 def min_time_rest_to_rest(distance: float, v_max: float, a_max: float, j_max: float) -> float:

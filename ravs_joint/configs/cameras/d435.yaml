@@ -10,3 +10,4 @@ cx: 314.251
 cy: 237.778
 fps: 60.0
 shutter: rolling
+exposure: 0.006        # s, auto-exposure indoors at 60 fps (motion blur in the renderer)

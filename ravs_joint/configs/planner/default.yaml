@@ -23,9 +23,20 @@ planner:
     position_margin: 0.02   # rad, kept from every position limit
     extra_ticks: 2          # ticks past ceil(T_D/T_R) for which stopping must stay possible
 
+scene:
+  name: normal          # normal | clutter (set by --scene)
+  distractors: 5        # objects beside the target in the clutter scene (the first ones look-alikes)
+  exposure: 0.004       # s, exposure for motion blur when the camera config gives none
+
 detector:
-  kind: oracle
-  latency: 0.008        # s, capture to detection landing (fixed per run; stands in for a detector's time)
+  kind: oracle          # oracle | classical | cnn (set by --detector)
+  latency: 0.008        # s, capture to detection landing, fixed per run (run.json also gives the measured time)
+  weights: null         # cnn weights file; null = the weights shipped for the task
+  classical: {}         # ClassicalParams: aspect (null = the task's), aspect_tol, min_contrast, min_area, max_area, gate
+  cnn:
+    threads: 1          # torch threads of the detector
+    track: true         # start each frame from the previous detection (the locator runs when it is lost)
+    passes: 2           # refiner passes
   oracle:
     noise_px: 0.3       # px, centre noise sigma per axis
     noise_angle: 0.0034906585   # rad (0.2 deg), angle noise sigma

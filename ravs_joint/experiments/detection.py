@@ -1,0 +1,238 @@
+"""The detector workflow behind the command line: export a dataset, train, evaluate, run on footage.
+
+- :func:`export_dataset`: rendered images and YOLO-OBB labels (``ravs-joint dataset export``);
+- :func:`train_folder`: train the two-stage network on any YOLO-OBB folder (``ravs-joint train``);
+- :func:`evaluate`: mAP50, mAP50-95, detection rate, centre and angle errors, latency
+  (``ravs-joint eval-detector``);
+- :func:`detect_media`: a detector over a video or an image folder, to CSV and an annotated video
+  (``ravs-joint detect``).
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..errors import ConfigError, ImageError
+from ..perception import load_detector, shipped_weights
+from ..perception.dataset import Dataset, open_dataset
+from ..perception.metrics import Evaluation
+from ..perception.obb import OBB
+
+
+def _bar(k: int, n: int, t0: float, what: str, stream=sys.stderr) -> None:
+    el = time.perf_counter() - t0
+    eta = el / max(k, 1) * (n - k)
+    stream.write(f"\r[{'#' * int(30 * k / n):<30}] {what} {k}/{n} | {el:.0f}s, ETA {eta:.0f}s ")
+    if k == n:
+        stream.write("\n")
+    stream.flush()
+
+
+def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], seed: int = 0, initial: str = "any",
+                   split: bool = False, quiet: bool = False) -> int:
+    """Render ``n`` images of ``task`` into a YOLO-OBB folder ``out``; returns the count."""
+    from ..sim.datasets import export
+    if scene not in ("normal", "clutter"):
+        raise ConfigError(f"--scene: unknown scene '{scene}' (known: normal, clutter)")
+    if initial not in ("any", "large"):
+        raise ConfigError(f"--initial: expected any or large, got '{initial}'")
+    if n < 1:
+        raise ConfigError(f"--n: expected at least 1 image, got {n}")
+    t0 = time.perf_counter()
+    return export(task, scene, n, out, cameras, seed, initial, split,
+                  progress=None if quiet else (lambda k, m: _bar(k, m, t0, "images")))
+
+
+def make_detector(model: str, task: str | None = None, track: bool = False):
+    """A detector from ``model``: ``classical``, ``oracle`` is refused, a task name with shipped
+    weights, or a weights file.
+
+    Raises:
+        ConfigError: none of these.
+    """
+    if model == "classical":
+        return load_detector("classical", task=task)
+    if model.endswith(".pt") or Path(model).is_file():
+        return load_detector("cnn", weights=model, track=track)
+    if shipped_weights(model) is not None:
+        return load_detector("cnn", task=model, track=track)
+    raise ConfigError(f"--model {model}: not a weights file, 'classical', or a task with shipped weights")
+
+
+def evaluate(detector, data: Dataset, indices: list[int], period: float = math.pi, progress: bool = True) -> Evaluation:
+    """Run ``detector`` on each image (independently: no tracking) against its first target."""
+    ev = Evaluation(period=period)
+    t0 = time.perf_counter()
+    for k, i in enumerate(indices):
+        img, labels = data.load(i)
+        detector.reset()
+        w0 = time.perf_counter()
+        det = detector.detect(img)
+        ev.add(labels[0] if labels else None, det, time.perf_counter() - w0)
+        if progress:
+            _bar(k + 1, len(indices), t0, "images")
+    return ev
+
+
+def eval_indices(data: Dataset) -> list[int]:
+    """The validation split of a split folder, every image of a flat one."""
+    return data.val if data.val and data.train and _is_split(data) else list(range(len(data.images)))
+
+
+def _is_split(data: Dataset) -> bool:
+    return any(p.parent.name == "val" for p in data.images)
+
+
+def format_summary(s: dict[str, Any]) -> str:
+    f = lambda v, spec=".3f": "-" if v is None else format(v, spec)  # noqa: E731
+    return "\n".join([
+        f"images {s['images']}  targets {s['targets']}  detections {s['detections']}",
+        f"detection rate   {f(s['detection_rate'], '.4f')}",
+        f"mAP50            {f(s['mAP50'], '.4f')}",
+        f"mAP50-95         {f(s['mAP50_95'], '.4f')}",
+        f"centre error px  median {f(s['centre_px_median'])}  p95 {f(s['centre_px_p95'])}",
+        f"angle error deg  median {f(s['angle_deg_median'])}  p95 {f(s['angle_deg_p95'])}",
+        f"latency ms       median {f(s['latency_ms_median'], '.2f')}"])
+
+
+def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16, lr: float = 0.01, init: str | None = None,
+                 val_fraction: float = 0.25, seed: int = 0, threads: int | None = None, task: str | None = None,
+                 quiet: bool = False) -> dict[str, Any]:
+    """Train on a YOLO-OBB folder, write ``out`` and return the validation figures.
+
+    One epoch is one pass over the training images (``ceil(n / batch)`` steps); every step
+    takes ``batch`` locator inputs and ``2·batch`` refiner crops from them, augmented.
+    ``init``: a weights file or a task name to start from (its shipped weights).
+    """
+    from ..perception.cnn import load_weights
+    from ..perception.training import FolderSource, TrainParams, progress_bar, save, train
+    if epochs < 1 or batch < 1 or not (lr > 0):
+        raise ConfigError("--epochs and --batch must be at least 1 and --lr positive")
+    if not 0 <= val_fraction < 1:
+        raise ConfigError(f"--val: expected a fraction in [0, 1), got {val_fraction}")
+    ds = open_dataset(data_dir, val_fraction, seed)
+    if not ds.train:
+        raise ConfigError(f"--data {data_dir}: no training images after the split")
+    images, labels = [], []
+    for i in ds.train:
+        img, lab = ds.load(i)
+        images.append(img)
+        labels.append(lab)
+    if not any(labels):
+        raise ConfigError(f"--data {data_dir}: no class-0 labels in the training images")
+    nets = None
+    if init is not None:
+        path = init if (init.endswith(".pt") or Path(init).is_file()) else shipped_weights(init)
+        if path is None:
+            raise ConfigError(f"--init {init}: not a weights file or a task with shipped weights")
+        loc, ref, _ = load_weights(path)
+        nets = (loc, ref)
+    steps = max(1, math.ceil(len(images) / batch))
+    params = TrainParams(epochs=epochs, batch=batch, lr=lr, steps_per_epoch=steps, seed=seed, threads=threads)
+    t0 = time.perf_counter()
+    loc, ref, hist = train(FolderSource(images, labels), params, init=nets, progress=None if quiet else progress_bar())
+    minutes = (time.perf_counter() - t0) / 60
+    meta: dict[str, Any] = {"task": task or Path(data_dir).resolve().name, "source": str(data_dir), "epochs": epochs,
+                            "batch": batch, "lr": lr, "init": init, "train_images": len(images), "minutes": minutes,
+                            "loss_history": hist}
+    Path(out).parent.mkdir(parents=True, exist_ok=True)
+    save(out, loc, ref, meta)
+    figures: dict[str, Any] = {"train_images": len(images), "val_images": len(ds.val), "minutes": minutes,
+                               "loss_first": hist[0], "loss_last": hist[-1]}
+    if ds.val:
+        det = load_detector("cnn", weights=out, track=False)
+        figures.update(evaluate(det, ds, ds.val, progress=False).summary())
+    meta["validation"] = figures
+    save(out, loc, ref, meta)
+    return figures
+
+
+def _draw(img: np.ndarray, obb: OBB | None, color=(0, 255, 0)) -> np.ndarray:
+    if obb is not None:
+        pts = np.round(obb.corners() * 16).astype(np.int32).reshape(-1, 1, 2)
+        cv2.polylines(img, [pts], True, color, 2, cv2.LINE_AA, shift=4)
+        c, s = np.cos(obb.angle), np.sin(obb.angle)
+        p0 = (int(round(obb.cx * 16)), int(round(obb.cy * 16)))
+        p1 = (int(round((obb.cx + 0.5 * obb.w * c) * 16)), int(round((obb.cy + 0.5 * obb.w * s) * 16)))
+        cv2.line(img, p0, p1, color, 2, cv2.LINE_AA, shift=4)
+        cv2.putText(img, f"{np.rad2deg(obb.angle):+.1f} deg {obb.score:.2f}", (int(obb.cx) + 8, int(obb.cy) - 8),
+                    cv2.FONT_HERSHEY_SIMPLEX, 0.5, color, 1, cv2.LINE_AA)
+    return img
+
+
+def detect_media(model: str, out: str, video: str | None = None, images: str | None = None, task: str | None = None,
+                 fps: float = 30.0, quiet: bool = False) -> dict[str, Any]:
+    """Run a detector over a video file or an image folder (tracking across frames); writes
+    ``out/detections.csv`` (frame, t_s, cx, cy, w, h, angle_deg, score; empty fields when none)
+    and ``out/annotated.mp4``. Returns counts and the median detector time."""
+    if (video is None) == (images is None):
+        raise ConfigError("detect: give exactly one of --video FILE or --images DIR")
+    det = make_detector(model, task, track=True)
+    frames: Any
+    if video is not None:
+        if not Path(video).is_file():
+            raise ConfigError(f"--video {video}: no such file")
+        cap = cv2.VideoCapture(str(video))
+        if not cap.isOpened():
+            raise ConfigError(f"--video {video}: OpenCV cannot open it")
+        fps = cap.get(cv2.CAP_PROP_FPS) or fps
+
+        def gen():
+            while True:
+                ok, frame = cap.read()
+                if not ok:
+                    break
+                yield frame
+        frames = gen()
+    else:
+        folder = Path(images)
+        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp")) if folder.is_dir() else []
+        if not files:
+            raise ConfigError(f"--images {images}: no images there")
+        frames = (cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files)
+    od = Path(out)
+    od.mkdir(parents=True, exist_ok=True)
+    writer = None
+    n = found = 0
+    secs = []
+    with open(od / "detections.csv", "w", newline="") as fh:
+        wr = csv.writer(fh)
+        wr.writerow(["frame", "t_s", "cx", "cy", "w", "h", "angle_deg", "score"])
+        for frame in frames:
+            if frame is None:
+                raise ConfigError(f"frame {n}: cannot read the image")
+            t0 = time.perf_counter()
+            try:
+                obb = det.detect(frame)
+            except ImageError as exc:
+                raise ConfigError(f"frame {n}: {exc}") from None
+            secs.append(time.perf_counter() - t0)
+            row = [n, f"{n / fps:.4f}"]
+            row += ([f"{obb.cx:.3f}", f"{obb.cy:.3f}", f"{obb.w:.3f}", f"{obb.h:.3f}", f"{np.rad2deg(obb.angle):.3f}",
+                     f"{obb.score:.3f}"] if obb is not None else [""] * 6)
+            wr.writerow(row)
+            found += obb is not None
+            if writer is None:
+                writer = cv2.VideoWriter(str(od / "annotated.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
+                                         (frame.shape[1], frame.shape[0]))
+            writer.write(_draw(frame.copy(), obb))
+            n += 1
+            if not quiet and n % 25 == 0:
+                sys.stderr.write(f"\rframes {n}, detected {found}")
+    if writer is not None:
+        writer.release()
+    if not quiet:
+        sys.stderr.write("\n")
+    summary = {"frames": n, "detected": found, "median_ms": float(np.median(secs) * 1e3) if secs else None,
+               "csv": str(od / "detections.csv"), "video": str(od / "annotated.mp4")}
+    (od / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    return summary

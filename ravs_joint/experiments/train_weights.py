@@ -1,0 +1,66 @@
+"""Train the shipped detector weights of a task on rendered images (run once; minutes to hours).
+
+    python -m ravs_joint.experiments.train_weights --task dsub --steps 3500 \\
+        --out ravs_joint/perception/weights/dsub.pt
+
+Both stages train together on :class:`ravs_joint.sim.datasets.RenderedSource` (D435 and acA2040
+views, clutter in 75 % of them). The weights file is rewritten after every epoch, so an
+interrupted run still leaves the latest weights.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+from ..perception.training import TrainParams, progress_bar, save, train
+from ..sim.datasets import RenderedSource, TaskView
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--task", required=True)
+    ap.add_argument("--steps", type=int, default=3500, help="optimizer steps in all")
+    ap.add_argument("--epochs", type=int, default=50)
+    ap.add_argument("--batch", type=int, default=16)
+    ap.add_argument("--lr", type=float, default=0.01)
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--init", default=None, help="continue from this weights file (e.g. a second, low learning-rate phase)")
+    ap.add_argument("--out", required=True)
+    a = ap.parse_args(argv)
+    task = TaskView.load(a.task)
+    src = RenderedSource(task)
+    params = TrainParams(epochs=a.epochs, batch=a.batch, lr=a.lr, steps_per_epoch=max(1, a.steps // a.epochs),
+                         seed=a.seed, threads=a.threads)
+    bar = progress_bar()
+    t0 = time.time()
+    state: dict = {}
+
+    def progress(epoch: int, total: int, stats: dict) -> None:
+        bar(epoch, total, stats)
+        state.update(stats)
+
+    holder: dict = {}
+
+    def on_epoch(epoch: int, total: int, stats: dict) -> None:
+        progress(epoch, total, stats)
+        if "nets" in holder:
+            loc, ref = holder["nets"]
+            save(a.out, loc, ref, {"task": task.name, "source": "rendered", "steps_done": epoch * params.steps_per_epoch,
+                                   "params": vars(a), "minutes": (time.time() - t0) / 60, **stats})
+
+    from ..perception.cnn import LocatorNet, RefinerNet, load_weights
+    if a.init:
+        loc0, ref0, meta0 = load_weights(a.init)
+        holder["nets"] = (loc0, ref0)
+        state["previous"] = {k: meta0.get(k) for k in ("steps_done", "minutes", "params")}
+    else:
+        holder["nets"] = (LocatorNet(), RefinerNet())
+    loc, ref, hist = train(src, params, init=holder["nets"], progress=on_epoch)
+    save(a.out, loc, ref, {"task": task.name, "source": "rendered", "steps_done": params.epochs * params.steps_per_epoch,
+                           "params": vars(a), "minutes": (time.time() - t0) / 60, "loss_history": hist, **state})
+
+
+if __name__ == "__main__":
+    main()

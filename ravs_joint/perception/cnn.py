@@ -1,0 +1,334 @@
+"""The learned OBB detector: a coarse locator on the whole image, then a refiner on a canonical crop.
+
+Stage 1, :class:`LocatorNet`: the image, resized to 128×96 (letterboxed), gives a centre heatmap
+at stride 4 with the angle code (cos 2φ, sin 2φ) and log size maps; its peaks are the candidates.
+Stage 2, :class:`RefinerNet`: a 96×96 crop of the original image, centred on the guess, turned by
+its angle and scaled so its long side spans 60 px (the *canonical crop*), gives a heatmap read by
+soft-argmax (sub-pixel by construction) with the residual angle, the size and a presence logit
+pooled by the same heatmap. The refiner runs twice: from the locator's guess, then from its own.
+Both stages see resized images only, so the detector is camera-agnostic.
+
+While the target is tracked, a frame starts from the previous detection and the locator runs only
+when the refiner loses it (``track``), which halves the latency.
+
+Angle convention: DESIGN §3 (the long axis, from +u toward +v, wrapped to [−π/2, π/2)).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+from ..errors import ConfigError
+from .image import ImageDetector
+from .obb import OBB
+
+LOC_SIZE = (96, 128)       # locator input (H, W)
+STRIDE = 4                 # output stride of both nets
+CROP = 96                  # refiner crop side (px)
+CROP_SPAN = 60.0           # px of the crop spanned by the guessed long side
+FORMAT = "ravs-joint-obb/1"
+MEAN, STD = 0.45, 0.25
+
+
+def _cbr(i: int, o: int, s: int = 1, d: int = 1) -> nn.Sequential:
+    return nn.Sequential(nn.Conv2d(i, o, 3, s, d, dilation=d, bias=False), nn.BatchNorm2d(o), nn.ReLU(inplace=True))
+
+
+class _UNet(nn.Module):
+    """Four stride-2 stages (dilated at the two coarsest), two upsampling stages, heads at stride 4."""
+
+    def __init__(self, widths: tuple[int, int, int, int], out: int) -> None:
+        super().__init__()
+        c = widths
+        self.e1 = _cbr(3, c[0], 2)
+        self.e2 = nn.Sequential(_cbr(c[0], c[1], 2), _cbr(c[1], c[1]))
+        self.e3 = nn.Sequential(_cbr(c[1], c[2], 2), _cbr(c[2], c[2], 1, 2))
+        self.e4 = nn.Sequential(_cbr(c[2], c[3], 2), _cbr(c[3], c[3], 1, 2))
+        self.u3 = _cbr(c[3] + c[2], c[2])
+        self.u2 = _cbr(c[2] + c[1], c[1])
+        self.head = nn.Conv2d(c[1], out, 1)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x2 = self.e2(self.e1(x))
+        x3 = self.e3(x2)
+        x4 = self.e4(x3)
+        y = self.u3(torch.cat([F.interpolate(x4, size=x3.shape[-2:], mode="bilinear", align_corners=False), x3], 1))
+        y = self.u2(torch.cat([F.interpolate(y, size=x2.shape[-2:], mode="bilinear", align_corners=False), x2], 1))
+        return self.head(y)
+
+
+class LocatorNet(_UNet):
+    """(N, 3, 96, 128) -> (N, 5, 24, 32): heatmap logit, cos 2φ, sin 2φ, log(w/128), log(h/128)."""
+
+    def __init__(self, widths: tuple[int, int, int, int] = (12, 24, 32, 48)) -> None:
+        super().__init__(widths, 5)
+
+
+class RefinerNet(_UNet):
+    """(N, 3, 96, 96) -> (N, 6, 24, 24): heatmap logit, cos 2δ, sin 2δ, log(w/96), log(h/96), presence logit."""
+
+    def __init__(self, widths: tuple[int, int, int, int] = (16, 32, 48, 64)) -> None:
+        super().__init__(widths, 6)
+
+
+# ----------------------------------------------------------------------------- geometry of the inputs
+def cell_centres(h: int, w: int) -> tuple[np.ndarray, np.ndarray]:
+    """Input-pixel coordinates of the output cells' centres (stride 4): ``xs`` (w,), ``ys`` (h,)."""
+    return np.arange(w) * STRIDE + (STRIDE - 1) / 2.0, np.arange(h) * STRIDE + (STRIDE - 1) / 2.0
+
+
+def letterbox_affine(width: int, height: int, size: tuple[int, int] = LOC_SIZE) -> np.ndarray:
+    """(2, 3) map from original pixels to the locator input (aspect kept, centred, pixel centres kept)."""
+    s = min(size[1] / width, size[0] / height)
+    ox = (size[1] - width * s) / 2.0
+    oy = (size[0] - height * s) / 2.0
+    return np.array([[s, 0, (0.5 * s - 0.5) + ox], [0, s, (0.5 * s - 0.5) + oy]])
+
+
+def letterbox(image: np.ndarray, size: tuple[int, int] = LOC_SIZE) -> tuple[np.ndarray, np.ndarray]:
+    """The locator input (H, W, 3) uint8 by area resampling, and its (2, 3) affine from the original."""
+    h, w = image.shape[:2]
+    A = letterbox_affine(w, h, size)
+    s = A[0, 0]
+    nw, nh = max(1, int(round(w * s))), max(1, int(round(h * s)))
+    small = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA)
+    out = np.zeros((size[0], size[1], 3), np.uint8)
+    ox, oy = (size[1] - nw) // 2, (size[0] - nh) // 2
+    out[oy:oy + nh, ox:ox + nw] = small
+    # the exact map of the resize actually done (rounded sizes)
+    sx, sy = nw / w, nh / h
+    A = np.array([[sx, 0, 0.5 * sx - 0.5 + ox], [0, sy, 0.5 * sy - 0.5 + oy]])
+    return out, A
+
+
+def crop_affine(cx: float, cy: float, angle: float, long_side: float, size: int = CROP,
+                span: float = CROP_SPAN) -> np.ndarray:
+    """(2, 3) map from original pixels to the canonical crop: centre to the crop centre, the angle
+    to +u, ``long_side`` (px) to ``span`` crop px."""
+    s = span / max(long_side, 1e-6)
+    c, sn = np.cos(angle), np.sin(angle)
+    R = s * np.array([[c, sn], [-sn, c]])
+    o = (size - 1) / 2.0
+    return np.column_stack([R, np.array([o, o]) - R @ np.array([cx, cy])])
+
+
+class Pyramid:
+    """An image and its halvings (``cv2.pyrDown``), built on demand; a crop reads the level that
+    leaves a resampling factor in (1/2, 1], so no level is aliased."""
+
+    def __init__(self, image: np.ndarray) -> None:
+        self.levels = [image]
+
+    def crop(self, A: np.ndarray, size: int = CROP) -> np.ndarray:
+        scale = float(np.sqrt(abs(np.linalg.det(A[:, :2]))))
+        lv = 0
+        while scale * 2 ** lv < 0.5 and min(self.levels[lv].shape[:2]) > 32:
+            lv += 1
+            if lv == len(self.levels):
+                self.levels.append(cv2.pyrDown(self.levels[-1]))
+        f = 2.0 ** lv
+        # cv2.pyrDown centres its output pixel x on input pixel 2x, so u = f · u_lv
+        up = np.array([[f, 0, 0], [0, f, 0], [0, 0, 1.0]])
+        M = np.vstack([A, [0, 0, 1.0]]) @ up
+        return cv2.warpAffine(self.levels[lv], M[:2], (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+
+
+def to_tensor(images: np.ndarray) -> torch.Tensor:
+    """(N, H, W, 3) or (H, W, 3) uint8 BGR -> (N, 3, H, W) float32, normalised."""
+    a = images[None] if images.ndim == 3 else images
+    t = torch.from_numpy(np.ascontiguousarray(a)).permute(0, 3, 1, 2).float()
+    return (t * (1.0 / 255.0) - MEAN) / STD
+
+
+# ----------------------------------------------------------------------------- decoding
+def soft_readout(out: torch.Tensor) -> dict[str, torch.Tensor]:
+    """Refiner outputs (N, 6, h, w) -> pooled estimates, in crop px and radians:
+    ``x, y`` (N,), ``delta`` (N,) residual angle, ``w, h`` (N,), ``presence`` logit (N,), ``p`` (N, h, w)."""
+    n, _, h, w = out.shape
+    p = torch.softmax(out[:, 0].reshape(n, -1), dim=1).reshape(n, h, w)
+    xs = torch.arange(w, dtype=out.dtype) * STRIDE + (STRIDE - 1) / 2.0
+    ys = torch.arange(h, dtype=out.dtype) * STRIDE + (STRIDE - 1) / 2.0
+    x = (p.sum(1) * xs).sum(1)
+    y = (p.sum(2) * ys).sum(1)
+    pooled = (out[:, 1:] * p[:, None]).sum((2, 3))
+    delta = 0.5 * torch.atan2(pooled[:, 1], pooled[:, 0])
+    return {"x": x, "y": y, "delta": delta, "w": CROP * torch.exp(pooled[:, 2]), "h": CROP * torch.exp(pooled[:, 3]),
+            "presence": pooled[:, 4], "p": p, "code": pooled[:, :2]}
+
+
+@dataclass(frozen=True)
+class Candidate:
+    """A locator peak in original pixels: centre, angle (rad), sizes (px), score (0-1)."""
+
+    cx: float
+    cy: float
+    angle: float
+    w: float
+    h: float
+    score: float
+
+
+def locator_candidates(out: np.ndarray, A: np.ndarray, threshold: float = 0.2, k: int = 5) -> list[Candidate]:
+    """Peaks of the locator heatmap (5, h, w) mapped back to the original image through ``A`` (2, 3)."""
+    heat = 1.0 / (1.0 + np.exp(-out[0]))
+    mx = cv2.dilate(heat, np.ones((3, 3), np.uint8))
+    ys, xs = np.nonzero((heat >= mx) & (heat > threshold))
+    order = np.argsort(-heat[ys, xs])[:k]
+    Ainv = cv2.invertAffineTransform(A)
+    h, w = heat.shape
+    cx_cells, cy_cells = cell_centres(h, w)
+    out_c = []
+    for i in order:
+        y, x = ys[i], xs[i]
+        y0, y1, x0, x1 = max(y - 1, 0), min(y + 2, h), max(x - 1, 0), min(x + 2, w)
+        win = heat[y0:y1, x0:x1]
+        u = float((win.sum(0) * cx_cells[x0:x1]).sum() / win.sum())
+        v = float((win.sum(1) * cy_cells[y0:y1]).sum() / win.sum())
+        p = Ainv @ np.array([u, v, 1.0])
+        angle = 0.5 * float(np.arctan2(out[2, y, x], out[1, y, x]))
+        s = 1.0 / A[0, 0]
+        out_c.append(Candidate(float(p[0]), float(p[1]), angle, float(LOC_SIZE[1] * np.exp(out[3, y, x]) * s),
+                               float(LOC_SIZE[1] * np.exp(out[4, y, x]) * s), float(heat[y, x])))
+    return out_c
+
+
+# ----------------------------------------------------------------------------- weights
+def save_weights(path: str | Path, locator: LocatorNet, refiner: RefinerNet, meta: dict[str, Any]) -> None:
+    """Write both nets (float16) and ``meta`` (task, training figures) to one ``.pt`` file."""
+    half = lambda m: {k: (v.half() if v.is_floating_point() else v) for k, v in m.state_dict().items()}  # noqa: E731
+    torch.save({"format": FORMAT, "locator": half(locator), "refiner": half(refiner), "meta": meta}, str(path))
+
+
+def load_weights(path: str | Path) -> tuple[LocatorNet, RefinerNet, dict[str, Any]]:
+    """Read a weights file written by :func:`save_weights`.
+
+    Raises:
+        ConfigError: missing, unreadable or not a ravs-joint detector file.
+    """
+    p = Path(path)
+    if not p.is_file():
+        raise ConfigError(f"detector weights {path}: no such file")
+    try:
+        blob = torch.load(str(p), map_location="cpu", weights_only=True)
+    except Exception as exc:  # noqa: BLE001 - any unreadable file is the user's input problem
+        raise ConfigError(f"detector weights {path}: cannot read ({type(exc).__name__}: {str(exc).splitlines()[0][:120]})") from None
+    if not isinstance(blob, dict) or blob.get("format") != FORMAT:
+        raise ConfigError(f"detector weights {path}: not a ravs-joint OBB detector file (format {FORMAT})")
+    loc, ref = LocatorNet(), RefinerNet()
+    try:
+        loc.load_state_dict({k: v.float() for k, v in blob["locator"].items()})
+        ref.load_state_dict({k: v.float() for k, v in blob["refiner"].items()})
+    except (RuntimeError, KeyError) as exc:
+        raise ConfigError(f"detector weights {path}: the networks do not match this version ({str(exc).splitlines()[0][:120]})") from None
+    return loc.eval(), ref.eval(), dict(blob.get("meta") or {})
+
+
+# ----------------------------------------------------------------------------- the detector
+@dataclass(frozen=True)
+class CnnParams:
+    """Attributes: ``threshold`` locator peak score for a candidate; ``presence`` refiner presence
+    probability below which a refined candidate is rejected; ``track`` start from the previous
+    detection; ``gate`` px scale (in units of the previous long side) of the consistency weight;
+    ``passes`` refiner passes; ``tta`` average the last pass with the crop turned by π."""
+
+    threshold: float = 0.2
+    presence: float = 0.5
+    track: bool = True
+    gate: float = 1.0
+    passes: int = 2
+    tta: bool = False
+
+
+class CnnDetector(ImageDetector):
+    """``detect(image) -> OBB | None`` with the two-stage network (see the module docstring)."""
+
+    kind = "cnn"
+
+    def __init__(self, weights: str | Path, params: CnnParams | None = None, threads: int | None = 1) -> None:
+        super().__init__()
+        self.locator, self.refiner, self.meta = load_weights(weights)
+        self.params = params or CnnParams()
+        self.weights = str(weights)
+        self.threads = threads
+        self._loc = self._ref = None
+
+    def _nets(self):
+        if self._loc is None:
+            with torch.inference_mode():
+                self._loc = torch.jit.freeze(torch.jit.trace(self.locator, torch.zeros(1, 3, *LOC_SIZE)))
+                self._ref = torch.jit.freeze(torch.jit.trace(self.refiner, torch.zeros(1, 3, CROP, CROP)))
+        return self._loc, self._ref
+
+    def candidates(self, image: np.ndarray) -> list[Candidate]:
+        """The locator's candidates in ``image`` (checked BGR uint8), best first."""
+        small, A = letterbox(image)
+        loc, _ = self._nets()
+        with torch.inference_mode():
+            out = loc(to_tensor(small))[0].numpy()
+        return locator_candidates(out, A, self.params.threshold)
+
+    def refine(self, pyr: Pyramid, cx: float, cy: float, angle: float, w: float, h: float,
+               passes: int | None = None) -> tuple[OBB, float]:
+        """Refine a guess ``passes`` times; returns the OBB and the presence probability."""
+        _, ref = self._nets()
+        presence = 0.0
+        n = self.params.passes if passes is None else passes
+        for k in range(n):
+            last = k == n - 1
+            angles = [angle, angle + np.pi] if (self.params.tta and last) else [angle]
+            As = [crop_affine(cx, cy, a, w) for a in angles]
+            crops = np.stack([pyr.crop(A) for A in As])
+            with torch.inference_mode():
+                r = soft_readout(ref(to_tensor(crops)))
+            xs, ys, ang, ws, hs = [], [], [], [], []
+            for i, A in enumerate(As):
+                Ainv = cv2.invertAffineTransform(A)
+                p = Ainv @ np.array([float(r["x"][i]), float(r["y"][i]), 1.0])
+                s = A[0, 0] ** 2 + A[0, 1] ** 2
+                xs.append(p[0])
+                ys.append(p[1])
+                ang.append(angles[i] + float(r["delta"][i]))
+                ws.append(float(r["w"][i]) / np.sqrt(s))
+                hs.append(float(r["h"][i]) / np.sqrt(s))
+            cx, cy = float(np.mean(xs)), float(np.mean(ys))
+            code = np.mean([[np.cos(2 * a), np.sin(2 * a)] for a in ang], axis=0)
+            angle = 0.5 * float(np.arctan2(code[1], code[0]))
+            w, h = float(np.mean(ws)), float(np.mean(hs))
+            presence = float(torch.sigmoid(r["presence"]).mean())
+        return OBB.make(cx, cy, w, h, angle, presence), presence
+
+    def _detect(self, img: np.ndarray) -> OBB | None:
+        if self.threads:
+            torch.set_num_threads(self.threads)
+        pyr = Pyramid(img)
+        P = self.params
+        if P.track and self._prev is not None:
+            prev = self._prev
+            obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h)
+            if pres >= P.presence and self._inside(obb, img):
+                return obb
+        cands = self.candidates(img)
+        if not cands:
+            return None
+        if self._prev is not None:
+            prev = self._prev
+            gate = P.gate * max(prev.w, 1.0)
+            cands = sorted(cands, key=lambda c: -c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2))
+        for c in cands[:3]:
+            obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h)
+            if pres >= P.presence and self._inside(obb, img):
+                return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, min(1.0, c.score ** 0.5 * pres ** 0.5))
+        return None
+
+    @staticmethod
+    def _inside(obb: OBB, img: np.ndarray) -> bool:
+        h, w = img.shape[:2]
+        return 0 <= obb.cx < w and 0 <= obb.cy < h and 2.0 <= obb.w < 4 * max(w, h)

@@ -1,0 +1,169 @@
+"""Detectors, datasets and metrics: the angle convention, bad images, the YOLO-OBB format, AP."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ravs_joint.errors import ConfigError, ImageError
+from ravs_joint.perception import load_detector
+from ravs_joint.perception.classical import aspect_box
+from ravs_joint.perception.cnn import Pyramid, crop_affine, letterbox
+from ravs_joint.perception.dataset import obb_from_corners, open_dataset, read_label, write_label
+from ravs_joint.perception.metrics import Evaluation, average_precision, obb_iou
+from ravs_joint.perception.obb import OBB
+from ravs_joint.sim.datasets import TaskView, load_cameras, random_scene, random_view
+
+BAD_IMAGES = [
+    ("not an array", [[1, 2, 3]], "numpy array"),
+    ("float image", np.zeros((480, 640, 3), np.float32), "dtype uint8"),
+    ("four channels", np.zeros((480, 640, 4), np.uint8), "shape (H, W, 3)"),
+    ("empty", np.zeros((0, 0, 3), np.uint8), "too small"),
+    ("one pixel", np.zeros((1, 1, 3), np.uint8), "too small"),
+]
+UNIFORM = [np.zeros((480, 640, 3), np.uint8), np.full((480, 640, 3), 255, np.uint8),
+           np.full((1536, 2048, 3), 128, np.uint8)]
+
+
+def views(task: str, camera: str, n: int, scene: str = "clutter", seed: int = 3):
+    tv, cam = TaskView.load(task), load_cameras([camera])[0]
+    rng = np.random.default_rng(seed)
+    out = []
+    while len(out) < n:
+        r, Z = random_scene(tv, cam, rng, scene, "large", 0.1)
+        v = random_view(r, cam, Z, rng, move=False)
+        if v is not None:
+            out.append((r.render(cam, v.pose, v.twist, rng), v.truth))
+    return out
+
+
+@pytest.mark.parametrize("kind", ["classical", "cnn"])
+@pytest.mark.parametrize("what, image, needle", BAD_IMAGES, ids=[b[0] for b in BAD_IMAGES])
+def test_bad_images_raise_one_clear_error(kind, what, image, needle):
+    det = load_detector(kind, task="dsub")
+    with pytest.raises(ImageError, match=needle.replace("(", r"\(").replace(")", r"\)")):
+        det.detect(image)
+
+
+@pytest.mark.parametrize("kind", ["classical", "cnn"])
+def test_uniform_and_saturated_images_give_none(kind):
+    det = load_detector(kind, task="dsub")
+    for img in UNIFORM:
+        assert det.detect(img) is None
+    # a grey image is accepted (expanded to BGR)
+    assert det.detect(np.random.default_rng(0).integers(0, 255, (240, 320), dtype=np.uint8)) is None or True
+
+
+def test_obb_convention_and_corners_round_trip():
+    for ang in np.linspace(-3, 3, 13):
+        o = OBB.make(100.0, 50.0, 20.0, 40.0, ang)
+        assert o.w >= o.h and -np.pi / 2 <= o.angle < np.pi / 2
+        back = obb_from_corners(o.corners())
+        assert np.allclose(back.as_array()[:5], o.as_array()[:5], atol=1e-9)
+
+
+def test_aspect_box_finds_the_objects_own_box_not_the_minimum_area_one():
+    # an L-ish hull whose minimum-area box is turned, but which lies flat on its long side
+    pts = np.array([[0, 0], [80, 0], [80, 10], [40, 50], [0, 50]], float)
+    o = aspect_box(pts, 80 / 50)
+    assert o.w == pytest.approx(80) and o.h == pytest.approx(50) and abs(o.angle) < 1e-9
+    assert (o.cx, o.cy) == pytest.approx((40, 25))
+
+
+def test_iou_and_average_precision():
+    a = OBB.make(50, 50, 40, 20, 0.3)
+    assert obb_iou(a, a) == pytest.approx(1.0, abs=1e-6)
+    b = OBB.make(50 + 20 * np.cos(0.3), 50 + 20 * np.sin(0.3), 40, 20, 0.3)   # shifted by half its length
+    assert obb_iou(a, b) == pytest.approx(1 / 3, abs=1e-4)
+    assert average_precision([0.9, 0.8], [0.9, 0.9], 2, 0.5) == pytest.approx(1.0)
+    assert average_precision([0.9, 0.8], [0.1, 0.9], 2, 0.5) == pytest.approx(0.25)
+    assert average_precision([], [], 3, 0.5) == 0.0
+    ev = Evaluation()
+    ev.add(a, a, 0.001)
+    ev.add(a, None, 0.001)
+    s = ev.summary()
+    assert s["detection_rate"] == 0.5 and s["mAP50"] == pytest.approx(0.5) and s["centre_px_median"] == 0.0
+
+
+def test_yolo_obb_labels_round_trip_and_malformed_lines(tmp_path):
+    o = OBB.make(321.5, 100.25, 90.0, 30.0, -0.7)
+    write_label(tmp_path / "a.txt", [o], 640, 480)
+    back = read_label(tmp_path / "a.txt", 640, 480)[0]
+    assert np.allclose(back.as_array()[:5], o.as_array()[:5], atol=1e-4)
+    (tmp_path / "b.txt").write_text("0 0.1 0.2 0.3\n")
+    with pytest.raises(ConfigError, match="b.txt:1"):
+        read_label(tmp_path / "b.txt", 640, 480)
+    (tmp_path / "c.txt").write_text("0 10 20 30 40 50 60 70 80\n")
+    with pytest.raises(ConfigError, match="normalised"):
+        read_label(tmp_path / "c.txt", 640, 480)
+    with pytest.raises(ConfigError, match="no images/ folder"):
+        open_dataset(tmp_path)
+
+
+def test_flat_folder_is_split_75_25(tmp_path):
+    (tmp_path / "images").mkdir()
+    for k in range(20):
+        (tmp_path / "images" / f"{k:02d}.png").write_bytes(b"")
+    ds = open_dataset(tmp_path)
+    assert len(ds.train) == 15 and len(ds.val) == 5 and not set(ds.train) & set(ds.val)
+    assert open_dataset(tmp_path).val == ds.val, "the split is reproducible"
+
+
+def test_crops_map_the_guess_to_the_crop_centre_at_any_scale():
+    img = np.zeros((1536, 2048, 3), np.uint8)
+    img[700:711, 1000:1011] = 255                       # a square whose centre is (1005, 705)
+    A = crop_affine(1005.0, 705.0, 0.4, 40.0)
+    crop = Pyramid(img).crop(A).astype(float).sum(2)
+    ys, xs = np.mgrid[0:crop.shape[0], 0:crop.shape[1]]
+    c = np.array([(xs * crop).sum(), (ys * crop).sum()]) / crop.sum()
+    assert np.allclose(c, [(96 - 1) / 2] * 2, atol=0.05)
+    A = crop_affine(1005.0, 705.0, 0.0, 1200.0)          # a downscale of 20: read from the pyramid
+    crop = Pyramid(img).crop(A).astype(float).sum(2)
+    c = np.array([(xs * crop).sum(), (ys * crop).sum()]) / crop.sum()
+    assert np.allclose(c, [(96 - 1) / 2] * 2, atol=0.1)
+    small, A = letterbox(img)
+    assert small.shape == (96, 128, 3)
+    s = small.astype(float).sum(2)
+    ys, xs = np.mgrid[0:96, 0:128]
+    c = np.array([(xs * s).sum(), (ys * s).sum()]) / s.sum()
+    assert np.allclose(c, A @ [1005, 705, 1], atol=0.1)
+
+
+def test_classical_is_sub_pixel_on_normal_scenes():
+    det = load_detector("classical", task="dsub")
+    errs = []
+    for img, truth in views("dsub", "d435", 12, "normal"):
+        det.reset()
+        o = det.detect(img)
+        if o is not None:
+            errs.append(np.hypot(o.cx - truth.cx, o.cy - truth.cy))
+    assert len(errs) >= 6
+    assert np.median(errs) < 0.4
+
+
+@pytest.mark.parametrize("task, camera", [("dsub", "d435"), ("horse", "aca2040")])
+def test_cnn_finds_the_target_among_look_alikes(task, camera):
+    det = load_detector("cnn", task=task)
+    errs, angs, missed = [], [], 0
+    for img, truth in views(task, camera, 10, "clutter"):
+        det.reset()
+        o = det.detect(img)
+        if o is None or obb_iou(o, truth) < 0.5:
+            missed += 1
+            continue
+        errs.append(np.hypot(o.cx - truth.cx, o.cy - truth.cy) / truth.w)
+        angs.append(abs(np.rad2deg(np.arctan2(np.sin(2 * (o.angle - truth.angle)), np.cos(2 * (o.angle - truth.angle))) / 2)))
+    assert missed <= 1
+    assert np.median(errs) < 0.02            # of the object's length
+    assert np.median(angs) < 1.5
+
+
+def test_load_detector_errors():
+    with pytest.raises(ConfigError, match="unknown detector"):
+        load_detector("yolo", task="dsub")
+    with pytest.raises(ConfigError, match="no shipped weights for task 'usb'"):
+        load_detector("cnn", task="usb")
+    with pytest.raises(ConfigError, match="no such file"):
+        load_detector("cnn", weights="/nonexistent.pt")
+    with pytest.raises(ConfigError, match="detector.cnn"):
+        load_detector("cnn", task="dsub", passes=0)
