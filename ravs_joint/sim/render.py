@@ -41,7 +41,8 @@ class Appearance:
     """How a scene looks; drawn once per scene (all values reproducible from a seed).
 
     Attributes:
-        table: texture kind (:data:`textures.KINDS`); ``table_seed`` its seed.
+        table: texture kind (:data:`textures.KINDS`); ``table_seed`` its seed; ``table_angle`` (rad)
+            how the texture lies on the table (a cutting mat is not squared to the camera).
         gain: overall brightness (1 = nominal); ``tint`` (3,) per-channel BGR factors.
         gradient: (2,) brightness change per 0.1 m along ``x_t``, ``y_t`` (light fixed in the world).
         shadow: shadow darkness in [0, 1]; ``shadow_offset`` (2,) m in the table frame.
@@ -58,6 +59,7 @@ class Appearance:
     shadow_offset: tuple[float, float] = (0.0006, 0.0006)
     noise: float = 2.0
     exposure: float = 0.004
+    table_angle: float = 0.0
 
     @classmethod
     def random(cls, rng: np.random.Generator, exposure: float | None = None) -> "Appearance":
@@ -67,7 +69,7 @@ class Appearance:
         return cls(str(rng.choice(KINDS)), int(rng.integers(1 << 30)), float(rng.uniform(0.6, 1.35)),
                    tuple(float(x) for x in rng.uniform(0.9, 1.1, 3)), tuple(float(x) for x in rng.uniform(-0.25, 0.25, 2)),
                    float(rng.uniform(0.0, 0.35)), (off * np.cos(ang), off * np.sin(ang)), float(rng.uniform(0.5, 4.0)),
-                   float(rng.uniform(0.001, 0.012) if exposure is None else exposure))
+                   float(rng.uniform(0.001, 0.012) if exposure is None else exposure), float(rng.uniform(-np.pi, np.pi)))
 
 
 def blur_vector(camera: Camera, depth: float, uv: np.ndarray, twist: np.ndarray, exposure: float) -> np.ndarray:
@@ -212,7 +214,9 @@ class Renderer:
         wt, ht = max(2, int(np.ceil(W * s))), max(2, int(np.ceil(H * s)))
         S = np.array([[s, 0, 0.5 * s - 0.5], [0, s, 0.5 * s - 0.5], [0, 0, 1.0]])
         c = (self.texture_px - 1) / 2
-        x_t, y_t = self.scene.axes[:, 0], self.scene.axes[:, 1]
+        ca, sa = np.cos(self.look.table_angle), np.sin(self.look.table_angle)
+        x_t = ca * self.scene.axes[:, 0] + sa * self.scene.axes[:, 1]
+        y_t = -sa * self.scene.axes[:, 0] + ca * self.scene.axes[:, 1]
         Ht = self._H(S @ K, pose, x_t / self._tex_ppm, y_t / self._tex_ppm, self.scene.origin - c * (x_t + y_t) / self._tex_ppm)
         table = cv2.warpPerspective(self._tex, Ht, (wt, ht), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
         k = _line_kernel(d * s)
