@@ -281,28 +281,28 @@ class CnnDetector(ImageDetector):
         _, ref = self._nets()
         presence = 0.0
         n = self.params.passes if passes is None else passes
-        for k in range(n):
-            last = k == n - 1
-            angles = [angle, angle + np.pi] if (self.params.tta and last) else [angle]
-            As = [crop_affine(cx, cy, a, w) for a in angles]
-            crops = np.stack([pyr.crop(A) for A in As])
-            with torch.inference_mode():
-                r = soft_readout(ref(to_tensor(crops)))
-            xs, ys, ang, ws, hs = [], [], [], [], []
-            for i, A in enumerate(As):
-                Ainv = cv2.invertAffineTransform(A)
-                p = Ainv @ np.array([float(r["x"][i]), float(r["y"][i]), 1.0])
-                s = A[0, 0] ** 2 + A[0, 1] ** 2
-                xs.append(p[0])
-                ys.append(p[1])
-                ang.append(angles[i] + float(r["delta"][i]))
-                ws.append(float(r["w"][i]) / np.sqrt(s))
-                hs.append(float(r["h"][i]) / np.sqrt(s))
-            cx, cy = float(np.mean(xs)), float(np.mean(ys))
-            code = np.mean([[np.cos(2 * a), np.sin(2 * a)] for a in ang], axis=0)
-            angle = 0.5 * float(np.arctan2(code[1], code[0]))
-            w, h = float(np.mean(ws)), float(np.mean(hs))
-            presence = float(torch.sigmoid(r["presence"]).mean())
+        with torch.inference_mode():
+            for k in range(n):
+                angles = [angle, angle + np.pi] if (self.params.tta and k == n - 1) else [angle]
+                As = [crop_affine(cx, cy, a, w) for a in angles]
+                out = soft_readout(ref(to_tensor(np.stack([pyr.crop(A) for A in As]))))
+                r = {key: out[key].numpy() for key in ("x", "y", "delta", "w", "h", "presence")}
+                sx = sy = sw = sh = cs = sn = 0.0
+                for i, A in enumerate(As):
+                    # the crop map is a similarity: invert it in closed form
+                    scale2 = A[0, 0] ** 2 + A[0, 1] ** 2
+                    u, v = r["x"][i] - A[0, 2], r["y"][i] - A[1, 2]
+                    sx += (A[0, 0] * u + A[1, 0] * v) / scale2
+                    sy += (A[0, 1] * u + A[1, 1] * v) / scale2
+                    a = angles[i] + float(r["delta"][i])
+                    cs += np.cos(2 * a)
+                    sn += np.sin(2 * a)
+                    sw += r["w"][i] / np.sqrt(scale2)
+                    sh += r["h"][i] / np.sqrt(scale2)
+                m = len(As)
+                cx, cy, w, h = float(sx / m), float(sy / m), float(sw / m), float(sh / m)
+                angle = 0.5 * float(np.arctan2(sn, cs))
+                presence = float(np.mean(1.0 / (1.0 + np.exp(-r["presence"]))))
         return OBB.make(cx, cy, w, h, angle, presence), presence
 
     def _detect(self, img: np.ndarray) -> OBB | None:
