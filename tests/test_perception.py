@@ -50,8 +50,13 @@ def test_uniform_and_saturated_images_give_none(kind):
     det = load_detector(kind, task="dsub")
     for img in UNIFORM:
         assert det.detect(img) is None
-    # a grey image is accepted (expanded to BGR)
-    assert det.detect(np.random.default_rng(0).integers(0, 255, (240, 320), dtype=np.uint8)) is None or True
+    # a grey image is accepted (expanded to BGR): the detector runs on it and answers an OBB or None
+    out = det.detect(np.random.default_rng(0).integers(0, 255, (240, 320), dtype=np.uint8))
+    assert out is None or isinstance(out, OBB)
+    img, truth = views("dsub", "d435", 1, "normal")[0]
+    det.reset()
+    grey = det.detect(np.ascontiguousarray(img[..., 1]))
+    assert grey is not None and np.hypot(grey.cx - truth.cx, grey.cy - truth.cy) < 3.0
 
 
 def test_obb_convention_and_corners_round_trip():

@@ -26,15 +26,7 @@ from ..perception import load_detector, shipped_weights
 from ..perception.dataset import Dataset, open_dataset
 from ..perception.metrics import Evaluation
 from ..perception.obb import OBB
-
-
-def _bar(k: int, n: int, t0: float, what: str, stream=sys.stderr) -> None:
-    el = time.perf_counter() - t0
-    eta = el / max(k, 1) * (n - k)
-    stream.write(f"\r[{'#' * int(30 * k / n):<30}] {what} {k}/{n} | {el:.0f}s, ETA {eta:.0f}s ")
-    if k == n:
-        stream.write("\n")
-    stream.flush()
+from ..perception.training import progress_bar
 
 
 def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], seed: int = 0, initial: str = "any",
@@ -47,14 +39,12 @@ def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], 
         raise ConfigError(f"--initial: expected any or large, got '{initial}'")
     if n < 1:
         raise ConfigError(f"--n: expected at least 1 image, got {n}")
-    t0 = time.perf_counter()
-    return export(task, scene, n, out, cameras, seed, initial, split,
-                  progress=None if quiet else (lambda k, m: _bar(k, m, t0, "images")))
+    return export(task, scene, n, out, cameras, seed, initial, split, progress=None if quiet else progress_bar("image"))
 
 
 def make_detector(model: str, task: str | None = None, track: bool = False):
-    """A detector from ``model``: ``classical``, ``oracle`` is refused, a task name with shipped
-    weights, or a weights file.
+    """A detector from ``model``: ``classical``, a weights file, or a task name with shipped weights
+    (``oracle`` sees no images, so it is not one of them).
 
     Raises:
         ConfigError: none of these.
@@ -71,15 +61,15 @@ def make_detector(model: str, task: str | None = None, track: bool = False):
 def evaluate(detector, data: Dataset, indices: list[int], period: float = math.pi, progress: bool = True) -> Evaluation:
     """Run ``detector`` on each image (independently: no tracking) against its first target."""
     ev = Evaluation(period=period)
-    t0 = time.perf_counter()
+    bar = progress_bar("image") if progress else None
     for k, i in enumerate(indices):
         img, labels = data.load(i)
         detector.reset()
         w0 = time.perf_counter()
         det = detector.detect(img)
         ev.add(labels[0] if labels else None, det, time.perf_counter() - w0)
-        if progress:
-            _bar(k + 1, len(indices), t0, "images")
+        if bar is not None:
+            bar(k + 1, len(indices))
     return ev
 
 
@@ -114,7 +104,7 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16,
     ``init``: a weights file or a task name to start from (its shipped weights).
     """
     from ..perception.cnn import load_weights
-    from ..perception.training import FolderSource, TrainParams, progress_bar, save, train
+    from ..perception.training import FolderSource, TrainParams, save, train
     if epochs < 1 or batch < 1 or not (lr > 0):
         raise ConfigError("--epochs and --batch must be at least 1 and --lr positive")
     if not 0 <= val_fraction < 1:

@@ -33,34 +33,26 @@ def main(argv: list[str] | None = None) -> None:
     src = RenderedSource(task)
     params = TrainParams(epochs=a.epochs, batch=a.batch, lr=a.lr, steps_per_epoch=max(1, a.steps // a.epochs),
                          seed=a.seed, threads=a.threads)
+    from ..perception.cnn import LocatorNet, RefinerNet, load_weights
+    previous = None
+    if a.init:
+        loc, ref, meta0 = load_weights(a.init)
+        previous = {k: meta0.get(k) for k in ("steps_done", "minutes", "params")}
+    else:
+        loc, ref = LocatorNet(), RefinerNet()
     bar = progress_bar()
     t0 = time.time()
-    state: dict = {}
 
-    def progress(epoch: int, total: int, stats: dict) -> None:
-        bar(epoch, total, stats)
-        state.update(stats)
-
-    holder: dict = {}
+    def meta(epoch: int, stats: dict) -> dict:
+        return {"task": task.name, "source": "rendered", "steps_done": epoch * params.steps_per_epoch, "params": vars(a),
+                "minutes": (time.time() - t0) / 60, "previous": previous, **stats}
 
     def on_epoch(epoch: int, total: int, stats: dict) -> None:
-        progress(epoch, total, stats)
-        if "nets" in holder:
-            loc, ref = holder["nets"]
-            save(a.out, loc, ref, {"task": task.name, "source": "rendered", "steps_done": epoch * params.steps_per_epoch,
-                                   "params": vars(a), "minutes": (time.time() - t0) / 60, **stats})
+        bar(epoch, total, stats)
+        save(a.out, loc, ref, meta(epoch, stats))    # the nets train in place: the file is always the latest
 
-    from ..perception.cnn import LocatorNet, RefinerNet, load_weights
-    if a.init:
-        loc0, ref0, meta0 = load_weights(a.init)
-        holder["nets"] = (loc0, ref0)
-        state["previous"] = {k: meta0.get(k) for k in ("steps_done", "minutes", "params")}
-    else:
-        holder["nets"] = (LocatorNet(), RefinerNet())
-    loc, ref, hist = train(src, params, init=holder["nets"], progress=on_epoch)
-    save(a.out, loc, ref, {"task": task.name, "source": "rendered", "steps_done": params.epochs * params.steps_per_epoch,
-                           "params": vars(a), "minutes": (time.time() - t0) / 60, "loss_history": hist, **state})
-
+    loc, ref, hist = train(src, params, init=(loc, ref), progress=on_epoch)
+    save(a.out, loc, ref, meta(params.epochs, {"loss_history": hist}))
 
 if __name__ == "__main__":
     main()

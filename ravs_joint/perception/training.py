@@ -24,7 +24,7 @@ import sys
 import time
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Callable, Iterable, Protocol, Sequence
+from typing import Any, Callable, Protocol, Sequence
 
 import cv2
 import numpy as np
@@ -32,8 +32,8 @@ import torch
 import torch.nn.functional as F
 
 from ..transforms import wrap_angle
-from .cnn import CROP, LOC_SIZE, STRIDE, LocatorNet, Pyramid, RefinerNet, cell_centres, crop_affine, letterbox_affine, \
-    save_weights, soft_readout, to_tensor
+from .cnn import CROP, LOC_SIZE, STRIDE, LocatorNet, Pyramid, RefinerNet, cell_centres, crop_affine, letterbox, \
+    letterbox_affine, save_weights, soft_readout, to_tensor
 from .obb import OBB
 
 LocExample = tuple[np.ndarray, list[tuple[float, float, float, float, float]]]
@@ -153,7 +153,6 @@ def locator_example(img: np.ndarray, labels: Sequence[OBB], rng: np.random.Gener
         inp = photometric(inp, rng)
         A, dth = full[:2], th
     else:
-        from .cnn import letterbox
         inp, A = letterbox(img)
         dth = 0.0
     k = float(np.sqrt(abs(np.linalg.det(A[:, :2]))))
@@ -232,7 +231,7 @@ def refiner_loss(out: torch.Tensor, t: torch.Tensor, present: torch.Tensor) -> t
     bce = F.binary_cross_entropy_with_logits(r["presence"], present)
     loss = (pos_err.sum() + 0.05 * ce.sum() + 20.0 * ang.sum() + 20.0 * size.sum()) / npos + bce
     with torch.no_grad():
-        stats = {"px": float(pos_err.sum() / npos / 2), "deg": float(np.rad2deg(float((ang.sum() / npos) / 2.0)) / 1.0)}
+        stats = {"px": float(pos_err.sum() / npos / 2), "deg": float(np.rad2deg(float(ang.sum() / npos) / 2.0))}
     return loss, stats
 
 
@@ -298,17 +297,18 @@ def train(source: Source, params: TrainParams, *, init: tuple[LocatorNet, Refine
     return loc.eval(), ref.eval(), history
 
 
-def progress_bar(stream=sys.stderr) -> Callable[[int, int, dict[str, float]], None]:
-    """A one-line progress bar with ETA for :func:`train`."""
+def progress_bar(unit: str = "epoch", stream=sys.stderr) -> Callable[..., None]:
+    """A one-line progress bar with ETA: ``show(k, total, stats=None)`` after item ``k`` of ``total``
+    (epochs of :func:`train`, images of an export or an evaluation)."""
     t0 = time.perf_counter()
 
-    def show(epoch: int, total: int, stats: dict[str, float]) -> None:
+    def show(k: int, total: int, stats: dict[str, float] | None = None) -> None:
         el = time.perf_counter() - t0
-        eta = el / epoch * (total - epoch)
-        bar = "#" * int(30 * epoch / total)
-        extra = " ".join(f"{k} {v:.3g}" for k, v in stats.items())
-        stream.write(f"\r[{bar:<30}] epoch {epoch}/{total} {extra} | {el:.0f}s, ETA {eta:.0f}s ")
-        if epoch == total:
+        eta = el / max(k, 1) * (total - k)
+        bar = "#" * int(30 * k / total)
+        extra = " ".join(f"{name} {v:.3g}" for name, v in (stats or {}).items())
+        stream.write(f"\r[{bar:<30}] {unit} {k}/{total} {extra} | {el:.0f}s, ETA {eta:.0f}s ")
+        if k == total:
             stream.write("\n")
         stream.flush()
     return show
@@ -320,4 +320,4 @@ def save(path: str | Path, loc: LocatorNet, ref: RefinerNet, meta: dict[str, Any
 
 
 __all__ = ["FolderSource", "Source", "TrainParams", "train", "locator_example", "photometric", "perturbed_guess",
-           "crop_target", "progress_bar", "save", "Iterable"]
+           "crop_target", "progress_bar", "save"]
