@@ -172,3 +172,31 @@ def test_load_detector_errors():
         load_detector("cnn", weights="/nonexistent.pt")
     with pytest.raises(ConfigError, match="detector.cnn"):
         load_detector("cnn", task="dsub", passes=0)
+
+
+def test_classical_subpixel_pieces():
+    from ravs_joint.perception.classical import iso_crossings, object_distance, robust_extreme
+    # a ramp d = 10 x crosses 25 at x = 2.5 on every row, exactly
+    d = np.tile(np.arange(8, dtype=np.float32) * 10, (5, 1))
+    pts = iso_crossings(d, 25.0, np.ones_like(d, bool))
+    assert len(pts) == 5 and np.allclose(pts[:, 0], 2.5) and np.allclose(sorted(pts[:, 1]), range(5))
+    assert len(iso_crossings(d, 25.0, np.zeros_like(d, bool))) == 0
+    # a rounded tip: the vertex of the arc, not a sampled point next to it
+    # a noisy rounded tip (radius 4 px, noise 0.05 px): the arc's vertex, not the noisiest sample
+    rng = np.random.default_rng(1)
+    th = np.linspace(-0.6, 0.6, 61)
+    r = 4.0 + rng.normal(0, 0.05, th.size)
+    proj, tang = r * np.cos(th), r * np.sin(th)
+    assert proj.max() > 4.08
+    assert robust_extreme(proj, tang, 1.0) == pytest.approx(4.0, abs=0.03)
+    # a flat noisy side: its mean line, not the largest noise sample (the max over 200 points is ~2.6 sigma out)
+    rng = np.random.default_rng(0)
+    side = 10.0 + rng.normal(0, 0.1, 200)
+    assert abs(robust_extreme(side, np.linspace(-50, 50, 200), 1.0) - 10.0) < 0.1 < side.max() - 10.0
+    # a shadow (the table dimmed alike in every channel) does not count as object; a dark object does
+    bg = np.full((4, 4, 3), (120, 140, 160), np.uint8)
+    roi = bg.copy()
+    roi[0] = (bg[0] * 0.7).astype(np.uint8)          # shadow
+    roi[1] = (30, 30, 30)                            # dark object part
+    dist = object_distance(roi, bg, 0.08)
+    assert dist[0].max() < 5 and dist[1].min() > 80 and dist[2:].max() == 0

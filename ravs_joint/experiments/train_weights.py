@@ -15,6 +15,7 @@ import time
 
 from ..perception.training import TrainParams, progress_bar, save, train
 from ..sim.datasets import RenderedSource, TaskView
+from ..sim.textures import KINDS
 
 
 def main(argv: list[str] | None = None) -> None:
@@ -27,10 +28,18 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--init", default=None, help="continue from this weights file (e.g. a second, low learning-rate phase)")
+    ap.add_argument("--table-weight", action="append", default=[], metavar="KIND=W",
+                    help="show a table kind W times as often (e.g. mat=3: the cutting mat's grid lines)")
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
     task = TaskView.load(a.task)
-    src = RenderedSource(task)
+    weights = {}
+    for item in a.table_weight:
+        kind, _, w = item.partition("=")
+        if kind not in KINDS or not w.replace(".", "", 1).isdigit():
+            ap.error(f"--table-weight {item}: expected KIND=W with KIND one of {', '.join(KINDS)}")
+        weights[kind] = float(w)
+    src = RenderedSource(task, table_weights=weights or None)
     params = TrainParams(epochs=a.epochs, batch=a.batch, lr=a.lr, steps_per_epoch=max(1, a.steps // a.epochs),
                          seed=a.seed, threads=a.threads)
     from ..perception.cnn import LocatorNet, RefinerNet, load_weights

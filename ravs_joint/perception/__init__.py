@@ -31,7 +31,8 @@ def shipped_weights(task: str) -> Path | None:
     return p if p.is_file() else None
 
 
-def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn"):
+def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn") -> tuple[dict[str, Any], int]:
+    """The cnn settings given (checked), over which the weights' recommended ones apply, and the threads."""
     from .cnn import CnnParams
     check_keys(mapping(cfg, where), set(CnnParams.__dataclass_fields__) | {"threads"}, where)
     vals: dict[str, Any] = {}
@@ -39,14 +40,14 @@ def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn"):
         if k in cfg:
             vals[k] = positive(cfg[k], f"{where}.{k}")
     for k in ("track", "tta"):
-        if k in cfg:
+        if cfg.get(k) is not None:     # None: the weights file's recommendation
             if not isinstance(cfg[k], bool):
                 raise ConfigError(f"{where}.{k}: expected true or false, got {cfg[k]!r}")
             vals[k] = cfg[k]
     if "passes" in cfg:
         vals["passes"] = integer(cfg["passes"], f"{where}.passes", minimum=1)
     threads = integer(cfg["threads"], f"{where}.threads", minimum=1) if cfg.get("threads") is not None else 1
-    return CnnParams(**vals), threads
+    return vals, threads
 
 
 def load_detector(kind: str, task: str | None = None, weights: str | None = None, seed: int = 0, **params: Any):
@@ -82,8 +83,8 @@ def load_detector(kind: str, task: str | None = None, weights: str | None = None
                 known = ", ".join(sorted(p.stem for p in WEIGHTS_DIR.glob("*.pt"))) or "none"
                 raise ConfigError(f"--detector cnn: no shipped weights for task '{name}' (shipped: {known}); "
                                   f"train some with `ravs-joint train` and pass --set detector.weights=FILE")
-        cnn_params, threads = _cnn_params(params)
-        return CnnDetector(weights, cnn_params, threads=threads)
+        overrides, threads = _cnn_params(params)
+        return CnnDetector(weights, threads=threads, overrides=overrides)
     raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTORS)})")
 
 

@@ -7,10 +7,13 @@
 3. Choice: each candidate's minimum-area rectangle is scored by its aspect against the task's
    (long/short side) and its size against the previous detection's, and weighted by its distance
    to the previous detection (consistency), as for the learned detector.
-4. Sub-pixel box: around the chosen candidate, at full resolution, the colour distance is
-   upsampled (bilinear, up to 4×) and cut at half the object's contrast, where an edge's
-   coverage crosses 1/2; the tight box of that contour's hull with the task's aspect
-   (:func:`aspect_box`) is the OBB.
+4. Sub-pixel box: around the chosen candidate, at full resolution, the colour distance (with
+   shadows — a pure dimming of the table — suppressed, :func:`object_distance`) is cut at half
+   the object's contrast, where an edge's coverage crosses 1/2, by linear interpolation between
+   neighbouring pixels (:func:`iso_crossings`, sub-pixel). The box flush with a hull edge and of
+   the task's aspect (:func:`aspect_box`) gives the angle; each side is then placed by a
+   quadratic fitted to the crossings within ``band`` px of the extreme (:func:`robust_extreme`),
+   not by one noisy extreme point (a horse's ear tip or hoof).
 
 It needs no training and knows the task only by its aspect ratio; it fails where the target does
 not stand out from the table (a brown horse on wood) and cannot tell look-alikes of the same
@@ -42,6 +45,8 @@ class ClassicalParams:
     min_area: float = 0.002
     max_area: float = 0.25
     gate: float = 1.0
+    shadow_dev: float = 0.08
+    band: float = 1.0
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], where: str = "detector.classical") -> "ClassicalParams":
@@ -80,6 +85,66 @@ def aspect_box(pts: np.ndarray, aspect: float) -> OBB:
     c, s = np.cos(t), np.sin(t)
     cx, cy = ma[k] * c - mb[k] * s, ma[k] * s + mb[k] * c
     return OBB.make(cx, cy, float(w[k]), float(h[k]), float(t))
+
+
+def object_distance(roi: np.ndarray, bg: np.ndarray, shadow_dev: float) -> np.ndarray:
+    """Colour distance (H, W) float32 of ``roi`` to the background ``bg`` (both BGR uint8), max over
+    channels, with shadows suppressed: where a pixel is the background dimmed alike in every
+    channel (ratios in (0.55, 1), spread < ``shadow_dev``), only the unexplained part counts."""
+    dist = cv2.absdiff(roi, bg).max(axis=2).astype(np.float32)
+    if shadow_dev <= 0:
+        return dist
+    bgf = np.maximum(bg.astype(np.float32), 1.0)
+    r = roi.astype(np.float32) / bgf
+    rm = r.mean(axis=2)
+    dev = np.abs(r - rm[..., None]).max(axis=2)
+    shadow = (rm < 1.0) & (rm > 0.55) & (dev < shadow_dev)
+    return np.where(shadow, dev * bgf.max(axis=2), dist).astype(np.float32)
+
+
+def iso_crossings(d: np.ndarray, level: float, keep: np.ndarray) -> np.ndarray:
+    """Sub-pixel points (N, 2) (x, y px) where ``d`` (H, W) crosses ``level`` between 4-neighbours
+    (linear interpolation, as marching squares), for neighbour pairs touching ``keep`` (H, W) bool."""
+    out = []
+    for axis in (1, 0):
+        a = d[:, :-1] if axis == 1 else d[:-1, :]
+        b = d[:, 1:] if axis == 1 else d[1:, :]
+        k = (keep[:, :-1] | keep[:, 1:]) if axis == 1 else (keep[:-1, :] | keep[1:, :])
+        i, j = np.nonzero(((a - level) * (b - level) < 0) & k)
+        t = (level - a[i, j]) / (b[i, j] - a[i, j])
+        out.append(np.column_stack([j + t, i]) if axis == 1 else np.column_stack([j, i + t]))
+    return np.vstack(out)
+
+
+def robust_extreme(proj: np.ndarray, tang: np.ndarray, band: float) -> float:
+    """The largest value of ``proj`` (N,) over a boundary, from a quadratic in the tangential
+    coordinate ``tang`` (N,) fitted to the points within ``band`` of the maximum (a rounded tip:
+    its vertex; a flat side: its mean line), instead of the single most extreme point."""
+    mx = float(proj.max())
+    m = proj >= mx - band
+    if m.sum() < 5:
+        return mx
+    t, p = tang[m], proj[m]
+    t0 = float(t[np.argmax(p)])
+    A = np.column_stack([np.ones_like(t), t - t0, (t - t0) ** 2])
+    (a, c, b), *_ = np.linalg.lstsq(A, p, rcond=None)
+    if b < -1e-6:
+        tv = -c / (2 * b)
+        if t.min() - t0 <= tv <= t.max() - t0:
+            return float(min(a - c * c / (4 * b), mx + band))
+    return float(a + c * np.clip(0.0, t.min() - t0, t.max() - t0))
+
+
+def box_at_angle(pts: np.ndarray, angle: float, band: float) -> OBB:
+    """The box of boundary points ``pts`` (N, 2) px with its long axis at ``angle`` (rad), each
+    side placed by :func:`robust_extreme`."""
+    c, s = np.cos(angle), np.sin(angle)
+    u = pts @ np.array([c, s])
+    v = pts @ np.array([-s, c])
+    hi_u, lo_u = robust_extreme(u, v, band), -robust_extreme(-u, v, band)
+    hi_v, lo_v = robust_extreme(v, u, band), -robust_extreme(-v, u, band)
+    mu, mv = (hi_u + lo_u) / 2, (hi_v + lo_v) / 2
+    return OBB.make(mu * c - mv * s, mu * s + mv * c, hi_u - lo_u, hi_v - lo_v, angle)
 
 
 class ClassicalDetector(ImageDetector):
@@ -145,21 +210,20 @@ class ClassicalDetector(ImageDetector):
         M = np.array([[sx, 0, sx * (x0 + 0.5) - 0.5], [0, sy, sy * (y0 + 0.5) - 0.5]])
         bg = cv2.warpAffine(bg_small, M, (x1 - x0, y1 - y0), flags=cv2.INTER_LINEAR | cv2.WARP_INVERSE_MAP,
                             borderMode=cv2.BORDER_REPLICATE)
-        dist = cv2.absdiff(roi, bg).max(axis=2).astype(np.float32)
-        f = int(np.clip(np.floor(400.0 / max(roi.shape[:2])), 1, 4))
+        P = self.params
+        dist = object_distance(roi, bg, P.shadow_dev)
         core = dist > thr
         if core.sum() < 10:
             return None
-        level = 0.5 * float(np.median(dist[core]))
-        level = max(level, 0.5 * thr)
-        up = cv2.resize(dist, (roi.shape[1] * f, roi.shape[0] * f), interpolation=cv2.INTER_LINEAR) if f > 1 else dist
-        mask = (up > level).astype(np.uint8)
-        mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((2 * f + 1, 2 * f + 1), np.uint8))
-        cs, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_NONE)
-        if not cs:
+        level = max(0.5 * float(np.median(dist[core])), 0.5 * thr)
+        mask = cv2.morphologyEx((dist > level).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
+        n, lab, stats, _ = cv2.connectedComponentsWithStats(mask)
+        if n < 2:
             return None
-        c = max(cs, key=cv2.contourArea)
-        hull = cv2.convexHull(c).reshape(-1, 2).astype(np.float32)
-        # upsampled pixel X <-> original x: x = (X + 0.5) / f - 0.5
-        pts = (hull + 0.5) / f - 0.5 + np.array([x0, y0], np.float32)
-        return aspect_box(pts.astype(float), self.params.aspect)
+        k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
+        keep = cv2.dilate((lab == k).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        pts = iso_crossings(dist, level, keep) + np.array([x0, y0], float)
+        if len(pts) < 5:
+            return None
+        hull = cv2.convexHull(pts.astype(np.float32)).reshape(-1, 2).astype(float)
+        return box_at_angle(pts, aspect_box(hull, P.aspect).angle, P.band)

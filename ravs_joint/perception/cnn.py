@@ -16,6 +16,7 @@ Angle convention: DESIGN §3 (the long axis, from +u toward +v, wrapped to [−�
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -142,7 +143,8 @@ class Pyramid:
 
 
 def to_tensor(images: np.ndarray) -> torch.Tensor:
-    """(N, H, W, 3) or (H, W, 3) uint8 BGR -> (N, 3, H, W) float32, normalised."""
+    """(N, H, W, 3) or (H, W, 3) uint8 BGR -> (N, 3, H, W) float32, normalised, in channels-last
+    memory format (the image's own layout, so no copy is made to reorder it)."""
     a = images[None] if images.ndim == 3 else images
     t = torch.from_numpy(np.ascontiguousarray(a)).permute(0, 3, 1, 2).float()
     return (t * (1.0 / 255.0) - MEAN) / STD
@@ -237,7 +239,8 @@ class CnnParams:
     """Attributes: ``threshold`` locator peak score for a candidate; ``presence`` refiner presence
     probability below which a refined candidate is rejected; ``track`` start from the previous
     detection; ``gate`` px scale (in units of the previous long side) of the consistency weight;
-    ``passes`` refiner passes; ``tta`` average the last pass with the crop turned by π."""
+    ``passes`` refiner passes; ``tta`` while tracking, average the last pass with the crop turned
+    by π (it lowers the static angle bias the servo converges to; a cold detection skips it)."""
 
     threshold: float = 0.2
     presence: float = 0.5
@@ -252,19 +255,36 @@ class CnnDetector(ImageDetector):
 
     kind = "cnn"
 
-    def __init__(self, weights: str | Path, params: CnnParams | None = None, threads: int | None = 1) -> None:
+    def __init__(self, weights: str | Path, params: CnnParams | None = None, threads: int | None = 1,
+                 overrides: dict[str, Any] | None = None) -> None:
+        """Args:
+            weights: a weights file (:func:`save_weights`).
+            params: all settings; by default those the weights file recommends (its
+                ``meta["inference"]``, e.g. ``tta`` for the horse) with ``overrides`` over them.
+            threads: torch threads while detecting (None: leave torch's setting).
+        """
         super().__init__()
         self.locator, self.refiner, self.meta = load_weights(weights)
-        self.params = params or CnnParams()
+        if params is None:
+            known = CnnParams.__dataclass_fields__
+            recommended = {k: v for k, v in dict(self.meta.get("inference") or {}).items() if k in known}
+            params = CnnParams(**{**recommended, **(overrides or {})})
+        self.params = params
         self.weights = str(weights)
         self.threads = threads
         self._loc = self._ref = None
 
     def _nets(self):
+        """Both nets traced and frozen (batch norm folded into the convolutions) in channels-last
+        memory format, which the images already have (H, W, 3): about 1.5x faster on one thread."""
         if self._loc is None:
+            cl = torch.channels_last
             with torch.inference_mode():
-                self._loc = torch.jit.freeze(torch.jit.trace(self.locator, torch.zeros(1, 3, *LOC_SIZE)))
-                self._ref = torch.jit.freeze(torch.jit.trace(self.refiner, torch.zeros(1, 3, CROP, CROP)))
+                self._loc, self._ref = (
+                    torch.jit.freeze(torch.jit.trace(copy.deepcopy(net).to(memory_format=cl),
+                                                     torch.zeros(1, 3, *size).contiguous(memory_format=cl),
+                                                     check_trace=False))   # the check costs a second a run
+                    for net, size in ((self.locator, LOC_SIZE), (self.refiner, (CROP, CROP))))
         return self._loc, self._ref
 
     def candidates(self, image: np.ndarray) -> list[Candidate]:
@@ -276,14 +296,17 @@ class CnnDetector(ImageDetector):
         return locator_candidates(out, A, self.params.threshold)
 
     def refine(self, pyr: Pyramid, cx: float, cy: float, angle: float, w: float, h: float,
-               passes: int | None = None) -> tuple[OBB, float]:
-        """Refine a guess ``passes`` times; returns the OBB and the presence probability."""
+               passes: int | None = None, tta: bool | None = None) -> tuple[OBB, float]:
+        """Refine a guess ``passes`` times (default ``params.passes``), the last one averaged with the
+        crop turned by π when ``tta`` (default ``params.tta``); returns the OBB and the presence
+        probability."""
         _, ref = self._nets()
         presence = 0.0
         n = self.params.passes if passes is None else passes
+        tta = self.params.tta if tta is None else tta
         with torch.inference_mode():
             for k in range(n):
-                angles = [angle, angle + np.pi] if (self.params.tta and k == n - 1) else [angle]
+                angles = [angle, angle + np.pi] if (tta and k == n - 1) else [angle]
                 As = [crop_affine(cx, cy, a, w) for a in angles]
                 out = soft_readout(ref(to_tensor(np.stack([pyr.crop(A) for A in As]))))
                 r = {key: out[key].numpy() for key in ("x", "y", "delta", "w", "h", "presence")}
@@ -323,7 +346,8 @@ class CnnDetector(ImageDetector):
             gate = P.gate * max(prev.w, 1.0)
             cands = sorted(cands, key=lambda c: -c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2))
         for c in cands[:3]:
-            obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h)
+            # a first frame or a lost target: no test-time augmentation (it is for the steady state)
+            obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h, tta=False)
             if pres >= P.presence and self._inside(obb, img):
                 return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, min(1.0, c.score ** 0.5 * pres ** 0.5))
         return None

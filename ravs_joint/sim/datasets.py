@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -66,7 +66,8 @@ class View:
 
 
 def random_scene(task: TaskView, camera: Camera, rng: np.random.Generator, scene: str = "clutter",
-                 initial: str = "any", distance_spread: float = 0.12) -> tuple[Renderer, float]:
+                 initial: str = "any", distance_spread: float = 0.12,
+                 table_weights: Mapping[str, float] | None = None) -> tuple[Renderer, float]:
     """A random table scene for ``task`` seen by ``camera`` at a working distance drawn within
     ±``distance_spread``; returns its renderer and that distance (m).
 
@@ -74,6 +75,7 @@ def random_scene(task: TaskView, camera: Camera, rng: np.random.Generator, scene
         scene: ``normal`` or ``clutter`` (3-6 distractors, look-alikes first).
         initial: ``any`` (the target anywhere in view, any yaw) or ``large`` (within 70 mm and ±25°
             of the aligned pose, DESIGN §6).
+        table_weights: relative weights of the table kinds (:meth:`Appearance.random`).
     """
     Z = task.distance(camera.name) * float(rng.uniform(1 - distance_spread, 1 + distance_spread))
     home = pin.SE3(np.eye(3), np.array([0.0, 0.0, -Z]))
@@ -86,7 +88,7 @@ def random_scene(task: TaskView, camera: Camera, rng: np.random.Generator, scene
         offset = (*(rng.uniform(-0.8, 0.8, 2) * half), rng.uniform(-np.pi / 2, np.pi / 2))
     sc = Scene.place(home, camera, Z, ctr, 0.0, offset, task.size, task.period)
     items = layout(sc, camera, home, task.name, rng, n=int(rng.integers(3, 7))) if scene == "clutter" else []
-    return Renderer(sc, task.name, items, Appearance.random(rng), seed=int(rng.integers(1 << 30))), Z
+    return Renderer(sc, task.name, items, Appearance.random(rng, table_weights=table_weights), seed=int(rng.integers(1 << 30))), Z
 
 
 def random_view(renderer: Renderer, camera: Camera, Z: float, rng: np.random.Generator, move: bool = True,
@@ -129,6 +131,7 @@ class RenderedSource:
         full_image_share: share of refiner crops cut from a full rendered image (cameras up to
             ``full_image_max_px`` pixels) by the detector's own crop function; the others are
             rendered straight into the crop.
+        table_weights: relative weights of the table kinds (default: all alike).
     """
 
     task: TaskView
@@ -138,6 +141,7 @@ class RenderedSource:
     full_image_max_px: int = 640 * 480
     views_per_scene: int = 12
     pool: int = 8
+    table_weights: dict[str, float] | None = None
     _scenes: list = field(default_factory=list)
 
     def _view(self, rng: np.random.Generator) -> View:
@@ -146,7 +150,7 @@ class RenderedSource:
             if len(self._scenes) < self.pool:
                 cam = self.cameras[int(rng.integers(len(self.cameras)))]
                 kind = "clutter" if rng.random() < self.clutter_share else "normal"
-                self._scenes.append([*random_scene(self.task, cam, rng, kind), cam, self.views_per_scene])
+                self._scenes.append([*random_scene(self.task, cam, rng, kind, table_weights=self.table_weights), cam, self.views_per_scene])
             k = int(rng.integers(len(self._scenes)))
             renderer, Z, cam, left = self._scenes[k]
             if left <= 1:

@@ -14,7 +14,7 @@ for the rendered image.
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Sequence
+from typing import Mapping, Sequence
 
 import cv2
 import numpy as np
@@ -62,11 +62,22 @@ class Appearance:
     table_angle: float = 0.0
 
     @classmethod
-    def random(cls, rng: np.random.Generator, exposure: float | None = None) -> "Appearance":
-        """A random appearance: any table, brightness 0.6-1.35, tint ±10 %, gradients, shadows, noise 0.5-4."""
+    def random(cls, rng: np.random.Generator, exposure: float | None = None,
+               table_weights: Mapping[str, float] | None = None) -> "Appearance":
+        """A random appearance: any table, brightness 0.6-1.35, tint ±10 %, gradients, shadows, noise 0.5-4.
+
+        Args:
+            table_weights: relative weight of a table kind (default 1 each), to show hard tables
+                (a cutting mat's grid lines) more often.
+        """
         ang = rng.uniform(0, 2 * np.pi)
         off = rng.uniform(0.0002, 0.0015)
-        return cls(str(rng.choice(KINDS)), int(rng.integers(1 << 30)), float(rng.uniform(0.6, 1.35)),
+        if table_weights is None:
+            table = str(rng.choice(KINDS))
+        else:
+            w = np.array([float(table_weights.get(k, 1.0)) for k in KINDS])
+            table = KINDS[int(rng.choice(len(KINDS), p=w / w.sum()))]
+        return cls(table, int(rng.integers(1 << 30)), float(rng.uniform(0.6, 1.35)),
                    tuple(float(x) for x in rng.uniform(0.9, 1.1, 3)), tuple(float(x) for x in rng.uniform(-0.25, 0.25, 2)),
                    float(rng.uniform(0.0, 0.35)), (off * np.cos(ang), off * np.sin(ang)), float(rng.uniform(0.5, 4.0)),
                    float(rng.uniform(0.001, 0.012) if exposure is None else exposure), float(rng.uniform(-np.pi, np.pi)))
