@@ -18,7 +18,7 @@ import numpy as np
 
 from . import __version__
 from .config import available
-from .errors import RavsError
+from .errors import ConfigError, RavsError
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
@@ -55,13 +55,15 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--scene", default="normal", help="normal | clutter")
     s.add_argument("--initial", default="large", help="small | large | DX_MM,DY_MM,DPHI_DEG (--initial=-30,20,5 if negative)")
     s.add_argument("--index", type=int, default=0, help="run of the initial-error set, 0-10")
-    s.add_argument("--planner", default=None, help="joint | cartesian (default: joint)")
+    s.add_argument("--planner", default=None, help="joint | cartesian | ibvs (default: joint)")
     s.add_argument("--detector", default=None, help="oracle (default) | classical | cnn")
     s.add_argument("--duration", type=float, default=None, help="seconds (default 20)")
     s.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     s.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any resolved configuration value by its dotted run.json key")
     s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--video", action="store_true", help="also write OUT/video.mp4: the camera view with the detected OBB, "
+                                                        "the target and the OBB's path (rendered even for the oracle)")
     s.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     c = sub.add_parser("check-robot", help="load a robot and report DoF, limits, camera pose at home and problems")
@@ -111,6 +113,30 @@ def _parser() -> argparse.ArgumentParser:
     dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")
     dt.add_argument("--quiet", action="store_true")
 
+    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV) and transfer (every robot)")
+    bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=_Parser)
+    bp = bsub.add_parser("paper", help="the paper's grid (2 systems x 2 tasks x 2 scenes x 2 sets x 11 runs) per planner")
+    bp.add_argument("--quick", action="store_true", help="one run per cell (index 8 of each set)")
+    bp.add_argument("--planners", default=None, help="comma-separated (default: the configuration's, joint,cartesian,ibvs)")
+    bp.add_argument("--config", default="paper", help="bench configuration name or YAML (default: paper, the reproduction configuration)")
+    bt = bsub.add_parser("transfer", help="the dsub task with the same weights on every robot config, small and large errors")
+    bt.add_argument("--robots", default=None, help=f"comma-separated robot configs (default all: {', '.join(available('robots'))})")
+    bt.add_argument("--planners", default="joint,cartesian", help="comma-separated (default joint,cartesian)")
+    bt.add_argument("--camera", default="d435")
+    bt.add_argument("--task", default="dsub")
+    bt.add_argument("--scene", default="normal", help="normal | clutter (default normal)")
+    bt.add_argument("--detector", default="cnn", help="cnn (default) | classical | oracle")
+    bt.add_argument("--quick", action="store_true", help="three runs per set (indices 0, 4, 8) instead of 11")
+    for q in (bp, bt):
+        q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+        q.add_argument("--indices", default=None, help="runs of each set, e.g. 0,4,8 (default all 11)")
+        q.add_argument("--duration", type=float, default=None, help="seconds per run (default 20, the paper's)")
+        q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+        q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a value of every run (after the configuration's own)")
+        q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
+        q.add_argument("--quiet", action="store_true", help="no progress bar")
+
     d = sub.add_parser("demo", help="UR5e, dsub, large initial error, both planners side by side")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
     d.add_argument("--index", type=int, default=3, help="run of the large set (default 3)")
@@ -128,7 +154,7 @@ def cmd_servo(a: argparse.Namespace) -> int:
                          limits=a.limits, lock=a.lock, camera=a.camera, task=a.task, scene=a.scene, initial=a.initial,
                          index=a.index, planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed,
                          overrides=a.overrides)
-    summary, _ = run_servo(cfg, Path(a.out))
+    summary, _ = run_servo(cfg, Path(a.out), video=Path(a.out) / "video.mp4" if a.video else None)
     if not a.quiet:
         fe, lr = summary["final_error"], summary["limit_ratios"]
         print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, planner {cfg['planner']['name']}, "
@@ -139,7 +165,7 @@ def cmd_servo(a: argparse.Namespace) -> int:
               f"(bound {summary['t_bound_phi']:.3f})")
         print(f"  limit ratios: velocity {lr['velocity']:.3f}  acceleration {lr['acceleration']:.3f}  jerk {lr['jerk']:.3f}  "
               f"positions {'ok' if summary['position_limit_ok'] else 'OUT OF RANGE'}")
-        print(f"  wrote {Path(a.out) / 'run.json'} and trajectory.npz")
+        print(f"  wrote {Path(a.out) / 'run.json'} and trajectory.npz" + (" and video.mp4" if a.video else ""))
     return EXIT_OK
 
 
@@ -270,10 +296,44 @@ def cmd_detect(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _int_list(text: str | None, what: str) -> list[int] | None:
+    if text is None:
+        return None
+    try:
+        return [int(x) for x in text.split(",") if x.strip() != ""]
+    except ValueError:
+        raise ConfigError(f"{what}: expected comma-separated integers, got {text!r}") from None
+
+
+def cmd_bench(a: argparse.Namespace) -> int:
+    from .experiments.bench import bench_paper, bench_transfer
+    from .progress import progress_bar
+    if a.jobs < 1:
+        raise ConfigError(f"--jobs: must be at least 1, got {a.jobs}")
+    indices = _int_list(a.indices, "--indices")
+    if indices is not None and any(not 0 <= i <= 10 for i in indices):
+        raise ConfigError(f"--indices: runs of a set are 0..10, got {a.indices}")
+    bar = None if a.quiet else progress_bar("run")
+    common = dict(n_jobs=a.jobs, overrides=a.overrides, indices=indices, duration=a.duration, progress=bar)
+    if a.bench_command == "paper":
+        planners = a.planners.split(",") if a.planners else None
+        paths = bench_paper(a.out, config=a.config, planners=planners, quick=a.quick, seed=a.seed, **common)
+    else:
+        if a.quick and indices is None:
+            common["indices"] = [0, 4, 8]
+        robots = a.robots.split(",") if a.robots else None
+        paths = bench_transfer(a.out, robots=robots, planners=a.planners.split(","), camera=a.camera, task=a.task,
+                               scene=a.scene, detector=a.detector, seed=a.seed or 0, **common)
+    if not a.quiet:
+        for name, p in paths.items():
+            print(f"{name}: {p}")
+    return EXIT_OK
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     handlers = {"servo": cmd_servo, "check-robot": cmd_check_robot, "demo": cmd_demo, "dataset": cmd_dataset,
-                "train": cmd_train, "eval-detector": cmd_eval, "detect": cmd_detect}
+                "train": cmd_train, "eval-detector": cmd_eval, "detect": cmd_detect, "bench": cmd_bench}
     try:
         return handlers[args.command](args)
     except RavsError as exc:

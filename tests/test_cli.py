@@ -147,3 +147,21 @@ def test_check_robot_reports(capsys):
     assert main(["check-robot", "--robot", "ur5e", "--json"]) == 0
     info = json.loads(capsys.readouterr().out)
     assert info["dof"] == 6 and info["problems"] == [] and len(info["limits"]) == 6
+
+
+def test_servo_video_draws_every_camera_frame(tmp_path):
+    import cv2
+    out = tmp_path / "v"
+    assert main(["servo", "--robot", "ur5e", "--task", "dsub", "--initial", "large", "--index", "2", "--duration", "1.0",
+                 "--video", "--quiet", "--out", str(out)]) == 0
+    cap = cv2.VideoCapture(str(out / "video.mp4"))
+    n = int(cap.get(cv2.CAP_PROP_FRAME_COUNT))
+    assert n == 61 and cap.get(cv2.CAP_PROP_FPS) == pytest.approx(60.0)     # 1 s at 60 fps, both ends
+    ok, first = cap.read()
+    assert ok and first.shape == (480, 640, 3)
+    # the drawn OBB (pure green) is on the first frame, near the object's true centre
+    green = (first[..., 1] > 200) & (first[..., 0] < 90) & (first[..., 2] < 90)
+    assert green.sum() > 100
+    ys, xs = np.nonzero(green)
+    obb = np.load(out / "trajectory.npz")["det_obb"][0]
+    assert abs(np.median(xs) - obb[0]) < 0.6 * obb[2] and abs(np.median(ys) - obb[1]) < 0.6 * obb[2]

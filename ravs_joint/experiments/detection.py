@@ -24,9 +24,9 @@ import numpy as np
 from ..errors import ConfigError, ImageError
 from ..perception import load_detector, shipped_weights
 from ..perception.dataset import Dataset, open_dataset
+from ..perception.draw import draw_obb
 from ..perception.metrics import Evaluation
-from ..perception.obb import OBB
-from ..perception.training import progress_bar
+from ..progress import progress_bar
 
 
 def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], seed: int = 0, initial: str = "any",
@@ -146,19 +146,6 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16,
     return figures
 
 
-def _draw(img: np.ndarray, obb: OBB | None, color=(0, 255, 0)) -> np.ndarray:
-    if obb is not None:
-        pts = np.round(obb.corners() * 16).astype(np.int32).reshape(-1, 1, 2)
-        cv2.polylines(img, [pts], True, color, 2, cv2.LINE_AA, shift=4)
-        c, s = np.cos(obb.angle), np.sin(obb.angle)
-        p0 = (int(round(obb.cx * 16)), int(round(obb.cy * 16)))
-        p1 = (int(round((obb.cx + 0.5 * obb.w * c) * 16)), int(round((obb.cy + 0.5 * obb.w * s) * 16)))
-        cv2.line(img, p0, p1, color, 2, cv2.LINE_AA, shift=4)
-        cv2.putText(img, f"{np.rad2deg(obb.angle):+.1f} deg {obb.score:.2f}", (int(obb.cx) + 8, int(obb.cy) - 8),
-                    cv2.FONT_HERSHEY_SIMPLEX, 0.5, color, 1, cv2.LINE_AA)
-    return img
-
-
 def detect_media(model: str, out: str, video: str | None = None, images: str | None = None, task: str | None = None,
                  fps: float = 30.0, quiet: bool = False) -> dict[str, Any]:
     """Run a detector over a video file or an image folder (tracking across frames); writes
@@ -214,7 +201,7 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
             if writer is None:
                 writer = cv2.VideoWriter(str(od / "annotated.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
                                          (frame.shape[1], frame.shape[0]))
-            writer.write(_draw(frame.copy(), obb))
+            writer.write(draw_obb(frame.copy(), obb))
             n += 1
             if not quiet and n % 25 == 0:
                 sys.stderr.write(f"\rframes {n}, detected {found}")

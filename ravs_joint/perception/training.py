@@ -20,8 +20,6 @@ a Gaussian, L1 on the pooled angle code and log sizes, and a presence BCE.
 from __future__ import annotations
 
 import math
-import sys
-import time
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Protocol, Sequence
@@ -34,6 +32,7 @@ import torch.nn.functional as F
 from ..transforms import wrap_angle
 from .cnn import CROP, LOC_SIZE, STRIDE, LocatorNet, Pyramid, RefinerNet, cell_centres, crop_affine, letterbox, \
     letterbox_affine, save_weights, soft_readout, to_tensor
+from ..progress import progress_bar
 from .obb import OBB
 
 LocExample = tuple[np.ndarray, list[tuple[float, float, float, float, float]]]
@@ -295,23 +294,6 @@ def train(source: Source, params: TrainParams, *, init: tuple[LocatorNet, Refine
             progress(epoch + 1, params.epochs, {"loss": history[-1], "crop_px": float(np.mean(px)) if px else float("nan"),
                                                  "crop_deg": float(np.mean(deg)) if deg else float("nan")})
     return loc.eval(), ref.eval(), history
-
-
-def progress_bar(unit: str = "epoch", stream=sys.stderr) -> Callable[..., None]:
-    """A one-line progress bar with ETA: ``show(k, total, stats=None)`` after item ``k`` of ``total``
-    (epochs of :func:`train`, images of an export or an evaluation)."""
-    t0 = time.perf_counter()
-
-    def show(k: int, total: int, stats: dict[str, float] | None = None) -> None:
-        el = time.perf_counter() - t0
-        eta = el / max(k, 1) * (total - k)
-        bar = "#" * int(30 * k / total)
-        extra = " ".join(f"{name} {v:.3g}" for name, v in (stats or {}).items())
-        stream.write(f"\r[{bar:<30}] {unit} {k}/{total} {extra} | {el:.0f}s, ETA {eta:.0f}s ")
-        if k == total:
-            stream.write("\n")
-        stream.flush()
-    return show
 
 
 def save(path: str | Path, loc: LocatorNet, ref: RefinerNet, meta: dict[str, Any]) -> None:

@@ -22,6 +22,27 @@ from .diffik import damped_pinv, hold_twist, servo_twist
 from .status import Status
 
 
+def camera_twist_to_joints(robot: RobotModel, diffik: DiffIKParams, reference, q: np.ndarray,
+                           v_xy: np.ndarray, w_z: float) -> np.ndarray:
+    """Joint velocities (nv,) rad/s at configuration ``q`` (nq,) for the camera twist ``v_xy`` (2,)
+    m/s, ``w_z`` rad/s (camera frame), the uncommanded DoF held at ``reference`` (the start pose),
+    through the damped pseudo-inverse of the camera Jacobian (no null-space motion)."""
+    p = diffik
+    pose, J = robot.camera_pose_and_jacobian(q)
+    inv = damped_pinv(J, p.epsilon, p.lambda_max, np.asarray(p.weights))
+    V = servo_twist(v_xy, w_z, hold_twist(pose, reference, p.hold_gain_height, p.hold_gain_tilt))
+    return inv.pinv @ V
+
+
+def singularity_status(robot: RobotModel, q: np.ndarray, epsilon: float) -> tuple[set, dict]:
+    """``({SINGULARITY}, detail)`` when the camera Jacobian's σ_min at ``q`` is below ``epsilon``
+    (the pseudo-inverse is damped there), else ``(set(), {})``."""
+    sigma_min = float(np.linalg.svd(robot.camera_jacobian(q), compute_uv=False)[-1])
+    if sigma_min < epsilon:
+        return {Status.SINGULARITY}, {Status.SINGULARITY: f"sigma_min {sigma_min:.4g} < {epsilon:g}: damped"}
+    return set(), {}
+
+
 class CartesianPlanner:
     """Algorithm 2 on the camera twist (x, y, yaw), mapped to joints every tick.
 
@@ -52,7 +73,8 @@ class CartesianPlanner:
         self._t0 = 0.0
         self._reference = self.robot.camera_pose(q)
 
-    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float) -> tuple[set, dict]:
+    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float, detection=None) -> tuple[set, dict]:
+        """New segment at time ``t`` (s) toward the targets of ``r_nf``, ``phi_nf`` (``detection`` unused)."""
         c = self.cartesian
         tg = map_targets(r_nf, phi_nf, c)
         target = np.array([[tg.v[0], tg.v[1], tg.w], [tg.v_dot[0], tg.v_dot[1], tg.w_dot],
@@ -61,10 +83,7 @@ class CartesianPlanner:
         self._samples = quintic(np.linspace(0.0, self.T_D, self.K))
         self._start = target
         self._t0 = t
-        sigma_min = float(np.linalg.svd(self.robot.camera_jacobian(q), compute_uv=False)[-1])
-        if sigma_min < self.diffik.epsilon:
-            return {Status.SINGULARITY}, {Status.SINGULARITY: f"sigma_min {sigma_min:.4g} < {self.diffik.epsilon:g}: damped"}
-        return set(), {}
+        return singularity_status(self.robot, q, self.diffik.epsilon)
 
     def twist(self, t: float) -> np.ndarray:
         """The sample (3,) ``(v_x, v_y, ω)`` of the current segment at tick time ``t`` (direction space)."""
@@ -72,9 +91,5 @@ class CartesianPlanner:
         return self._samples[min(max(i, 0), self.K - 1)]
 
     def command(self, t: float, q: np.ndarray) -> np.ndarray:
-        p = self.diffik
         s = self.twist(t)
-        pose, J = self.robot.camera_pose_and_jacobian(q)
-        inv = damped_pinv(J, p.epsilon, p.lambda_max, np.asarray(p.weights))
-        V = servo_twist(-s[:2], -float(s[2]), hold_twist(pose, self._reference, p.hold_gain_height, p.hold_gain_tilt))
-        return inv.pinv @ V
+        return camera_twist_to_joints(self.robot, self.diffik, self._reference, q, -s[:2], -float(s[2]))

@@ -77,8 +77,8 @@ class JointPlanner:
             target = target + inv.null @ joint_limit_gradient(self.robot.angles_from_q(q), lim.lower, lim.upper, p.null_speed)
         return target, statuses, details
 
-    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float) -> tuple[set, dict]:
-        """Start a new segment at time ``t`` (s) from configuration ``q`` (nq,)."""
+    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float, detection=None) -> tuple[set, dict]:
+        """Start a new segment at time ``t`` (s) from configuration ``q`` (nq,) (``detection`` unused)."""
         target, statuses, details = self.joint_targets(q, r_nf, phi_nf)
         result = self.guard.plan(self.robot.angles_from_q(q), self._segment, t - self._t0, target)
         statuses |= result.statuses

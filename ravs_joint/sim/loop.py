@@ -89,6 +89,7 @@ class LoopSpec:
     phi_target: float
     tracking: Tracking = field(default_factory=Tracking)
     renderer: Any = None      # sim.render.Renderer for image detectors; None = no images (oracle)
+    frame_sink: Any = None    # optional callable (t, image, obb, truth) per rendered frame (servo --video)
 
 
 @dataclass
@@ -147,6 +148,8 @@ def simulate(spec: LoopSpec) -> LoopResult:
             w0 = time.perf_counter()
             obb = spec.detector.detect_frame(view)
             det_seconds.append(time.perf_counter() - w0)
+            if spec.frame_sink is not None and image is not None:
+                spec.frame_sink(t_c, image, obb, view.truth)
             pending.append((t_c + spec.latency, t_c, obb))
             frame += 1
         # detections landed by now: filter and re-plan
@@ -157,7 +160,7 @@ def simulate(spec: LoopSpec) -> LoopResult:
             err = None if obb is None else image_errors(obb.center, obb.angle, spec.target_px, spec.phi_target,
                                                          spec.scene.period)
             r_nf, phi_nf, aligned = spec.frontend.update(err)
-            statuses, details = planner.replan(t, sim.q, r_nf, phi_nf)
+            statuses, details = planner.replan(t, sim.q, r_nf, phi_nf, detection=obb)
             if obb is None:
                 statuses.add(Status.DETECTION_LOST)
             if aligned:

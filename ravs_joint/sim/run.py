@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import json
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
@@ -33,6 +33,7 @@ from .loop import LoopResult, LoopSpec, Tracking, simulate
 from .objects import TARGETS, sprite
 from .render import Appearance, Renderer
 from .scene import Scene
+from .video import ServoVideo
 
 SCENES = ("normal", "clutter")
 _ROBOT_KEYS = {"name", "description", "urdf", "ee_frame", "lock", "camera_mount", "home_q", "T_R", "joints",
@@ -190,7 +191,7 @@ class RunCriteria:
                    positive(cfg.get("settle_window", 1.0), "run.settle_window"))
 
 
-def build(cfg: dict[str, Any], robot: RobotModel | None = None) -> Built:
+def build(cfg: dict[str, Any], robot: RobotModel | None = None, render: bool = False) -> Built:
     """Construct robot, camera, scene, detector, planner and loop from a resolved configuration.
 
     Every value is checked here, before anything runs: a bad one is a :class:`ConfigError`
@@ -230,9 +231,11 @@ def build(cfg: dict[str, Any], robot: RobotModel | None = None) -> Built:
         raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTOR_KINDS)})")
     detector = load_detector(kind, task=task.get("name"), weights=det.get("weights"), seed=run_seed(cfg),
                              **mapping(det.get(kind) or {}, f"detector.{kind}"))
-    renderer = None if kind == "oracle" else scene_renderer(cfg, scene, camera, home)
+    renderer = scene_renderer(cfg, scene, camera, home) if (kind != "oracle" or render) else None
     cart = cartesian_limits_from_config(cfg["robot"].get("cartesian"))
-    planner = make_planner(str(cfg["planner"].get("name", "joint")), robot, cart, T_R, camera.T_D, cfg["planner"])
+    planner = make_planner(str(cfg["planner"].get("name", "joint")), robot, cart, T_R, camera.T_D, cfg["planner"],
+                           camera=camera, depth=working_distance(task, camera.name), target_px=target_px,
+                           phi_target=phi_target, period=period)
     spec = LoopSpec(robot, camera, scene, planner, ServoFrontEnd(ServoParams.from_config(cfg["servo"])), detector, T_R,
                     positive(det.get("latency", 0.0), "detector.latency", allow_zero=True),
                     positive(sim["duration"], "sim.duration"), target_px, phi_target, tracking, renderer)
@@ -339,9 +342,11 @@ def _json_default(obj: Any) -> Any:
     raise TypeError(f"not JSON serializable: {type(obj).__name__}")
 
 
-def run_servo(cfg: dict[str, Any], out: Path | None = None, robot: RobotModel | None = None) -> tuple[dict[str, Any], LoopResult]:
-    """Build, simulate and summarize one run; write its files if ``out`` is given."""
-    built = build(cfg, robot)
+def run_servo(cfg: dict[str, Any], out: Path | None = None, robot: RobotModel | None = None,
+              video: Path | None = None) -> tuple[dict[str, Any], LoopResult]:
+    """Build, simulate and summarize one run; write its files if ``out`` is given, and with
+    ``video`` an MP4 of the camera view (rendered even for the oracle detector)."""
+    built = build(cfg, robot, render=video is not None)
     if out is not None:  # a folder that cannot be written is bad input, found before the run
         try:
             Path(out).mkdir(parents=True, exist_ok=True)
@@ -349,7 +354,16 @@ def run_servo(cfg: dict[str, Any], out: Path | None = None, robot: RobotModel | 
             (Path(out) / ".write-test").unlink()
         except OSError as exc:
             raise ConfigError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
-    res = simulate(built.spec)
+    writer = None
+    if video is not None:
+        spec = built.spec
+        writer = ServoVideo(video, 1.0 / spec.camera.T_D, spec.target_px, spec.phi_target)
+        built.spec = replace(spec, frame_sink=writer.frame)
+    try:
+        res = simulate(built.spec)
+    finally:
+        if writer is not None:
+            writer.close()
     summary = summarize(built, res)
     if out is not None:
         write_outputs(Path(out), built, res, summary)

@@ -11,7 +11,7 @@ servo:                  # the paper's pipeline (it gives no values; these are ou
   N: 5                  # moving-average size, eq. (4)-(5)
 
 planner:
-  name: joint           # joint | cartesian
+  name: joint           # joint | cartesian | ibvs
   diffik:
     epsilon: 0.02       # sigma_min of the camera Jacobian below which damping and slow-down start
     lambda_max: 0.02    # damping at sigma_min = 0
@@ -22,6 +22,11 @@ planner:
   guard:
     position_margin: 0.02   # rad, kept from every position limit
     extra_ticks: 2          # ticks past ceil(T_D/T_R) for which stopping must stay possible
+  ibvs:                 # classical IBVS baseline on the OBB corners: ViSP's adaptive gain
+                        # lambda(|e|) = (lambda_0 - lambda_inf) exp(-slope_0 |e| / (lambda_0 - lambda_inf)) + lambda_inf
+    lambda_0: 4.0       # 1/s, gain at |e| = 0 (|e|: norm of the 8 normalized corner errors)
+    lambda_inf: 0.4     # 1/s, gain for a large error (0 < lambda_inf <= lambda_0)
+    slope_0: 30.0       # 1/s per unit |e|, minus the slope of lambda at |e| = 0
 
 scene:
   name: normal          # normal | clutter (set by --scene)
@@ -37,6 +42,7 @@ detector:
     threads: 1          # torch threads of the detector
     track: true         # start each frame from the previous detection (the locator runs when it is lost)
     passes: 2           # refiner passes
+    tta: null           # also read the crop turned by pi in the last pass; null = as the weights recommend (horse: true)
   oracle:
     noise_px: 0.3       # px, centre noise sigma per axis
     noise_angle: 0.0034906585   # rad (0.2 deg), angle noise sigma

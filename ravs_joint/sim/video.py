@@ -1,0 +1,68 @@
+"""``servo --video``: an MP4 of the simulated camera view with the detected OBB, the target ξ
+(a cross along φ*), the path of the OBB's centre so far, and the time and errors of the frame."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from ..errors import ConfigError
+from ..perception.draw import draw_obb, draw_path, draw_target
+from ..perception.obb import OBB
+
+
+class ServoVideo:
+    """Writes one frame per camera image (``frame``), then ``close()``.
+
+    Args:
+        path: the MP4 file (mp4v codec).
+        fps: the camera's frame rate (the video plays in real time).
+        target_px: (2,) ξ in px; ``phi_target`` φ* (rad).
+        max_width: frames wider than this are scaled down (the 2048 px camera) to keep files small.
+    """
+
+    def __init__(self, path: str | Path, fps: float, target_px: np.ndarray, phi_target: float, max_width: int = 1024) -> None:
+        self.path = Path(path)
+        self.fps = float(fps)
+        self.target_px = np.asarray(target_px, float)
+        self.phi_target = float(phi_target)
+        self.max_width = int(max_width)
+        self._writer: cv2.VideoWriter | None = None
+        self._path_px: list[np.ndarray] = []
+        self.frames = 0
+
+    def frame(self, t: float, image: np.ndarray, obb: OBB | None, truth: OBB | None) -> None:
+        """Draw and write the image (BGR uint8 H×W×3) captured at ``t`` s with its detection."""
+        img = image.copy()
+        if obb is not None:
+            self._path_px.append(obb.center)
+        scale = min(1.0, self.max_width / img.shape[1])
+        draw_path(img, np.array(self._path_px))
+        size = 0.6 * obb.w if obb is not None else 0.05 * img.shape[1]
+        draw_target(img, self.target_px, self.phi_target, size)
+        draw_obb(img, obb, (0, 255, 0), label=False, thickness=max(1, int(round(2 / scale))))
+        if scale < 1.0:
+            img = cv2.resize(img, (int(round(img.shape[1] * scale)), int(round(img.shape[0] * scale))), interpolation=cv2.INTER_AREA)
+        text = f"t {t:6.3f} s"
+        if truth is not None:
+            err = np.hypot(truth.cx - self.target_px[0], truth.cy - self.target_px[1])
+            dphi = np.rad2deg(np.arctan2(np.sin(2 * (truth.angle - self.phi_target)), np.cos(2 * (truth.angle - self.phi_target))) / 2)
+            text += f"   true error {err:7.2f} px  {dphi:+6.2f} deg"
+        if obb is None:
+            text += "   no detection"
+        cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3, cv2.LINE_AA)
+        cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)
+        if self._writer is None:
+            self.path.parent.mkdir(parents=True, exist_ok=True)
+            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (img.shape[1], img.shape[0]))
+            if not self._writer.isOpened():
+                raise ConfigError(f"--video: cannot write {self.path} (OpenCV VideoWriter, mp4v)")
+        self._writer.write(img)
+        self.frames += 1
+
+    def close(self) -> None:
+        if self._writer is not None:
+            self._writer.release()
+            self._writer = None

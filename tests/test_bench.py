@@ -1,0 +1,109 @@
+"""bench paper / bench transfer: the grid, resuming, results.csv, the report (a tiny grid)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ravs_joint.cli import main
+from ravs_joint.errors import ConfigError
+from ravs_joint.experiments import bench
+from ravs_joint.experiments.bench import COLUMNS, Job, load_bench_config, paper_jobs, read_results, run_jobs, write_results
+from ravs_joint.experiments.report import cell_stats, paper_report, reproduction_check
+
+
+def tiny_config(tmp_path: Path) -> Path:
+    """The paper configuration cut to one system, one task, one scene, the oracle detector."""
+    cfg = load_bench_config("paper")
+    cfg["systems"] = {"ur5e_d435": cfg["systems"]["ur5e_d435"]}
+    cfg.update(tasks=["dsub"], scenes=["normal"], initial=["large"], detector="oracle")
+    p = tmp_path / "tiny.yaml"
+    p.write_text(yaml.safe_dump(cfg))
+    return p
+
+
+def test_paper_grid_is_the_protocol_of_design_6():
+    cfg = load_bench_config("paper")
+    jobs = paper_jobs(cfg)
+    assert len(jobs) == 2 * 2 * 2 * 2 * 11 * 3          # systems, tasks, scenes, sets, runs, planners
+    assert {j.planner for j in jobs} == {"joint", "cartesian", "ibvs"}
+    assert len({j.rel_dir for j in jobs}) == len(jobs)
+    quick = paper_jobs(cfg, ["joint"], quick=True)
+    assert len(quick) == 16 and {j.index for j in quick} == {8}
+    # the reproduction configuration reaches every run's resolved configuration
+    c = next(j for j in jobs if j.system == "lrmate_aca2040").config()
+    assert c["robot"]["cartesian"]["v_max"] == 0.025 and c["servo"]["U_r"] == 210.0
+    with pytest.raises(ConfigError, match="unknown planner"):
+        paper_jobs(cfg, ["joint", "teleport"])
+
+
+def test_run_jobs_resumes_and_results_are_reproducible(tmp_path, monkeypatch):
+    cfg = load_bench_config(str(tiny_config(tmp_path)))
+    jobs = paper_jobs(cfg, ["joint", "cartesian", "ibvs"], indices=[8], duration=2.0)
+    rows = run_jobs(jobs, tmp_path / "a", n_jobs=1)
+    assert [r["planner"] for r in rows] == ["joint", "cartesian", "ibvs"]
+    for r, j in zip(rows, jobs):
+        doc = json.loads((tmp_path / "a" / j.rel_dir / "run.json").read_text())
+        assert r["dx_mm"] == doc["final_error"]["dx_mm"] and doc["t_bound"] > 0 and doc["t_bound_phi"] > 0
+        assert (tmp_path / "a" / j.rel_dir / "trajectory.npz").is_file()
+    csv_a = write_results(rows, tmp_path / "a" / "results.csv")
+    assert csv_a.read_text().splitlines()[0].split(",") == list(COLUMNS)
+    back = read_results(csv_a)
+    assert back[0]["converged"] in (True, False) and isinstance(back[0]["ratio_j"], float) and back[0]["index"] == 8
+
+    # resumed: nothing runs again
+    calls = []
+    monkeypatch.setattr(bench, "run_job", lambda job, root: calls.append(job))
+    again = run_jobs(jobs, tmp_path / "a", n_jobs=1)
+    assert calls == [] and again == rows
+    # a changed configuration is not reused
+    changed = [Job(**{**j.__dict__, "overrides": j.overrides + ("servo.N=3",)}) for j in jobs[:1]]
+    run_jobs(changed, tmp_path / "a", n_jobs=1)
+    assert len(calls) == 1
+    monkeypatch.undo()
+
+    # the same seed, another folder, two processes: the same results.csv
+    rows_b = run_jobs(jobs, tmp_path / "b", n_jobs=2)
+    assert write_results(rows_b, tmp_path / "b" / "results.csv").read_text() == csv_a.read_text()
+
+
+def test_report_tables_carry_the_papers_values():
+    row = {"system": "ur5e_d435", "task": "dsub", "scene": "normal", "initial": "small", "planner": "cartesian",
+           "dx_mm": 0.1, "dy_mm": -0.2, "dphi_deg": 0.05, "t_r": 1.3, "t_phi": 0.6, "converged": True, "ratio_v": 0.2,
+           "ratio_a": 1.2, "ratio_j": 22.0, "position_ok": True, "t_bound": 1.0, "t_bound_phi": 0.5,
+           "dx0_mm": 35.0, "dy0_mm": 0.0, "dphi0_deg": -15.0}
+    rows = [row, {**row, "dx_mm": -0.3, "t_r": None}]
+    st = cell_stats(rows)
+    assert st["dx_mm"] == pytest.approx(0.2) and st["n_t_r"] == 1 and st["ratio_j"] == 22.0
+    text = paper_report(rows, {"command": "test"})
+    assert "Table II" in text and "(1.36)" in text and "(0.25)" in text      # the paper's values beside ours
+    assert "**22**" in text                                                   # a broken limit is marked
+    table, ok = reproduction_check(rows)
+    assert ok is True and "-4 % ✓" in table and "+2 % ✓" in table
+
+
+def test_cli_bench_paper_and_transfer(tmp_path):
+    conf = tiny_config(tmp_path)
+    out = tmp_path / "paper"
+    rc = main(["bench", "paper", "--config", str(conf), "--planners", "joint", "--indices", "8", "--duration", "2",
+               "--jobs", "1", "--quiet", "--out", str(out)])
+    assert rc == 0
+    rows = read_results(out / "results.csv")
+    assert len(rows) == 1 and rows[0]["planner"] == "joint" and rows[0]["ratio_j"] <= 1 + 1e-6
+    report = (out / "report.md").read_text()
+    assert "Table II" in report and "planner `joint`" in report
+    for line in report.splitlines():
+        if line.startswith("!["):
+            assert (out / line.split("](")[1].rstrip(")")).is_file()
+    out_t = tmp_path / "transfer"
+    rc = main(["bench", "transfer", "--robots", "ur5e,so101", "--planners", "joint", "--detector", "oracle", "--indices", "8",
+               "--duration", "3", "--jobs", "1", "--quiet", "--out", str(out_t)])
+    assert rc == 0
+    rows = read_results(out_t / "results.csv")
+    assert {r["robot"] for r in rows} == {"ur5e", "so101"} and len(rows) == 4
+    assert "so101" in (out_t / "report.md").read_text()
+    assert main(["bench", "paper", "--planners", "warp", "--out", str(tmp_path / "x")]) == 2
+    assert main(["bench", "paper", "--indices", "12", "--out", str(tmp_path / "x")]) == 2

@@ -1,0 +1,161 @@
+"""The classical IBVS baseline (`--planner ibvs`): interaction matrix, adaptive gain, corner
+correspondence over the symmetry period, closed-loop convergence, configuration and the CLI."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from ravs_joint.cli import main
+from ravs_joint.errors import ConfigError
+from ravs_joint.perception.obb import OBB
+from ravs_joint.planning import PLANNERS
+from ravs_joint.planning.base import IBVSParams
+from ravs_joint.planning.ibvs import (adaptive_gain, corner_features, ibvs_twist, normalized_points, obb_corners,
+                                      point_interaction, saturate)
+from ravs_joint.sim.run import build, resolve_config, run_servo
+
+FX, FY, CX, CY = 615.0, 612.0, 320.0, 240.0
+Z = 0.25
+
+
+def project(P: np.ndarray) -> np.ndarray:
+    """Normalized image coordinates (2,) of a point P (3,) in the camera frame."""
+    return P[:2] / P[2]
+
+
+@pytest.mark.parametrize("P", [(0.02, -0.03, 0.25), (-0.05, 0.04, 0.4), (0.0, 0.0, 0.3)])
+@pytest.mark.parametrize("axis", range(6))
+def test_point_interaction_matches_finite_differences(P, axis):
+    """L · V equals d/dt of the projection of a static point while the camera moves with the
+    twist V (camera frame): each column of v_x v_y v_z ω_x ω_y ω_z on its own."""
+    P = np.asarray(P, dtype=float)
+    V = np.zeros(6)
+    V[axis] = 0.7 if axis < 3 else 1.3
+    dt = 1e-6
+
+    def seen_after(s):
+        M = pin.exp6(pin.Motion(V[:3] * s, V[3:] * s))  # camera pose after s seconds, in the old camera frame
+        return project(M.actInv(P))
+
+    numeric = (seen_after(dt) - seen_after(-dt)) / (2 * dt)
+    x, y = project(P)
+    analytic = point_interaction(x, y, P[2]) @ V
+    np.testing.assert_allclose(analytic, numeric, rtol=1e-6, atol=1e-7)
+
+
+def test_point_interaction_signs_of_design():
+    """DESIGN §3: u̇ = −f_x v_x / Z, and a box rotates as φ̇ = −ω_z."""
+    L = point_interaction(0.1, 0.0, Z)
+    assert L[0, 0] * FX == pytest.approx(-FX / Z)
+    assert L[1, 1] == pytest.approx(-1.0 / Z)
+    # a point on the +x axis moves toward −y (the long-axis angle decreases) under +ω_z
+    assert L[1, 5] < 0 and L[0, 5] == 0
+
+
+def test_adaptive_gain_values_and_slope():
+    assert adaptive_gain(0.0) == pytest.approx(4.0)
+    assert adaptive_gain(0.0, 2.0, 0.5, 10.0) == pytest.approx(2.0)
+    h = 1e-7
+    assert (adaptive_gain(h) - adaptive_gain(0.0)) / h == pytest.approx(-30.0, rel=1e-4)
+    assert (adaptive_gain(h, 2.0, 0.5, 10.0) - adaptive_gain(0.0, 2.0, 0.5, 10.0)) / h == pytest.approx(-10.0, rel=1e-4)
+    assert adaptive_gain(10.0) == pytest.approx(0.4, abs=1e-12)
+    g = [adaptive_gain(e) for e in np.linspace(0, 1, 50)]
+    assert all(a > b for a, b in zip(g, g[1:]))          # decreasing from λ0 toward λ∞
+    assert adaptive_gain(0.3, 1.0, 1.0, 30.0) == 1.0     # λ0 = λ∞: constant gain
+
+
+def test_obb_corners_fixed_order():
+    c = obb_corners(100.0, 50.0, 40.0, 10.0, 0.0)
+    np.testing.assert_allclose(c, [[120, 55], [80, 55], [80, 45], [120, 45]])
+    np.testing.assert_allclose(c, OBB(100.0, 50.0, 40.0, 10.0, 0.0).corners())
+
+
+def test_corner_correspondence_across_the_angle_wrap():
+    """A box at +89.9° against a target at −89.9° is 0.2° off (period π), not 179.8°."""
+    det = OBB(CX, CY, 120.0, 50.0, np.deg2rad(89.9))
+    current, desired = corner_features(det, np.array([CX, CY]), np.deg2rad(-89.9), np.pi)
+    gap = np.linalg.norm(current - desired, axis=1).max()
+    assert gap < 60.0 * np.deg2rad(0.25)     # half-diagonal × 0.2°: well under a pixel
+    naive = obb_corners(det.cx, det.cy, det.w, det.h, det.angle)
+    assert np.linalg.norm(naive - desired, axis=1).max() > 100.0
+    # the same physical box, drawn from the detection: same corners as a set
+    assert sorted(map(tuple, np.round(current, 6))) == sorted(map(tuple, np.round(det.corners(), 6)))
+    # and the resulting twist turns the short way: φ must grow by 0.2°, so ω_z < 0 (φ̇ = −ω_z), and small
+    n = [normalized_points(p, FX, FY, CX, CY) for p in (current, desired)]
+    twist, _ = ibvs_twist(n[0], n[1], Z, IBVSParams())
+    assert twist[2] < 0 and abs(twist[2]) < 4.0 * np.deg2rad(0.3)
+    np.testing.assert_allclose(twist[:2], 0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("du, dv", [(40, 0), (-40, 0), (0, 30), (0, -30)])
+def test_twist_moves_toward_the_object(du, dv):
+    """An object right of (below) the target pixel makes the camera move +x (+y), toward it."""
+    det = OBB(CX + du, CY + dv, 100.0, 40.0, 0.0)
+    n = [normalized_points(p, FX, FY, CX, CY) for p in corner_features(det, np.array([CX, CY]), 0.0, np.pi)]
+    twist, _ = ibvs_twist(n[0], n[1], Z, IBVSParams())
+    for v, d in ((twist[0], du), (twist[1], dv)):
+        assert (v > 1e-3 if d > 0 else v < -1e-3 if d < 0 else abs(v) < 1e-12), (twist, du, dv)
+    assert abs(twist[2]) < 1e-9
+
+
+def test_saturation_at_the_cartesian_limits():
+    s = saturate(np.array([0.3, -0.4, -2.0]), 0.05, 0.5)
+    assert np.hypot(*s[:2]) == pytest.approx(0.05) and s[2] == pytest.approx(-0.5)
+    np.testing.assert_allclose(s[:2] / np.hypot(*s[:2]), [0.6, -0.8])   # direction kept
+    np.testing.assert_array_equal(saturate(np.array([0.01, 0.0, 0.1]), 0.05, 0.5), [0.01, 0.0, 0.1])
+
+
+def test_planner_registered_and_lost_detection_commands_rest():
+    assert "ibvs" in PLANNERS
+    built = build(resolve_config(robot="ur5e", camera="d435", task="dsub", planner="ibvs", initial="large", duration=1.0))
+    planner = built.spec.planner
+    assert planner.name == "ibvs"
+    q = built.robot.home_q.copy()
+    planner.start(q)
+    cam = built.spec.camera
+    planner.replan(0.0, q, np.zeros(2), 0.0, detection=OBB(cam.cx + 80, cam.cy, 100.0, 40.0, 0.3))
+    assert np.linalg.norm(planner.command(0.0, q)) > 0
+    planner.replan(0.02, q, np.zeros(2), 0.0, detection=None)
+    np.testing.assert_allclose(planner.command(0.02, q), 0.0, atol=1e-12)   # at the start pose the hold is zero too
+
+
+def test_ibvs_config_keys():
+    cfg = resolve_config(robot="ur5e", planner="ibvs", duration=0.5, overrides=["planner.ibvs.lambda_0=2.5"])
+    assert build(cfg).spec.planner.gains == IBVSParams(2.5, 0.4, 30.0)
+    cfg["planner"]["ibvs"]["lambda_zero"] = 3.0
+    with pytest.raises(ConfigError, match=r"planner\.ibvs: unknown key\(s\) lambda_zero"):
+        build(cfg)
+    cfg = resolve_config(robot="ur5e", planner="ibvs", overrides=["planner.ibvs.lambda_inf=5"])
+    with pytest.raises(ConfigError, match=r"planner\.ibvs\.lambda_inf"):
+        build(cfg)
+    with pytest.raises(ConfigError, match=r"planner\.ibvs\.slope_0"):
+        build(resolve_config(robot="ur5e", planner="ibvs", overrides=["planner.ibvs.slope_0=-1"]))
+
+
+@pytest.mark.parametrize("initial, index", [("small", 0), ("large", 7), ("large", 3)])
+def test_closed_loop_converges(initial, index):
+    """Oracle detector, UR5e + D435, dsub: small 0 (−15°), large 7 (+10°), large 3 (−10°)."""
+    cfg = resolve_config(robot="ur5e", camera="d435", task="dsub", detector="oracle", planner="ibvs",
+                         initial=initial, index=index, duration=8.0)
+    assert cfg["initial"]["dphi_deg"] != 0
+    summary, _ = run_servo(cfg)
+    e = summary["final_error"]
+    assert np.hypot(e["dx_mm"], e["dy_mm"]) < 0.1, e
+    assert abs(e["dphi_deg"]) < 0.1, e
+    assert summary["t_r"] is not None and summary["t_phi"] is not None
+    assert summary["converged"]
+
+
+def test_cli_servo_ibvs_writes_run_json(tmp_path, capsys):
+    out = tmp_path / "ibvs"
+    assert main(["servo", "--robot", "ur5e", "--planner", "ibvs", "--initial", "small", "--duration", "1.5",
+                 "--set", "planner.ibvs.slope_0=20", "--out", str(out), "--quiet"]) == 0
+    run = json.loads((out / "run.json").read_text())
+    assert run["planner"]["name"] == "ibvs"
+    assert run["planner"]["ibvs"] == {"lambda_0": 4.0, "lambda_inf": 0.4, "slope_0": 20}
+    assert set(run["limit_ratios"]) == {"velocity", "acceleration", "jerk"}
+    assert (out / "trajectory.npz").exists()
