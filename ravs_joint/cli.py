@@ -117,7 +117,7 @@ def _parser() -> argparse.ArgumentParser:
     bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=_Parser)
     bp = bsub.add_parser("paper", help="the paper's grid (2 systems x 2 tasks x 2 scenes x 2 sets x 11 runs) per planner")
     bp.add_argument("--quick", action="store_true", help="one run per cell (index 8 of each set)")
-    bp.add_argument("--planners", default=None, help="comma-separated (default: the configuration's, joint,cartesian,ibvs)")
+    bp.add_argument("--planners", default=None, help="comma-separated: joint, cartesian, ibvs (default: the configuration's, joint,cartesian)")
     bp.add_argument("--config", default="paper", help="bench configuration name or YAML (default: paper, the reproduction configuration)")
     bt = bsub.add_parser("transfer", help="the dsub task with the same weights on every robot config, small and large errors")
     bt.add_argument("--robots", default=None, help=f"comma-separated robot configs (default all: {', '.join(available('robots'))})")

@@ -27,7 +27,8 @@ def tiny_config(tmp_path: Path) -> Path:
 
 def test_paper_grid_is_the_protocol_of_design_6():
     cfg = load_bench_config("paper")
-    jobs = paper_jobs(cfg)
+    assert paper_jobs(cfg) == paper_jobs(cfg, ["joint", "cartesian"])     # the default planners
+    jobs = paper_jobs(cfg, ["joint", "cartesian", "ibvs"])
     assert len(jobs) == 2 * 2 * 2 * 2 * 11 * 3          # systems, tasks, scenes, sets, runs, planners
     assert {j.planner for j in jobs} == {"joint", "cartesian", "ibvs"}
     assert len({j.rel_dir for j in jobs}) == len(jobs)

@@ -27,7 +27,7 @@ scenes: [normal, clutter]
 initial: [small, large]
 runs_per_set: 11
 detector: cnn
-planners: [joint, cartesian, ibvs]
+planners: [joint, cartesian]   # the default of bench paper; add ibvs with --planners joint,cartesian,ibvs
 seed: 0
 
 systems:
