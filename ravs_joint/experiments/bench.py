@@ -169,24 +169,22 @@ def finished(job: Job, root: Path, cfg: Mapping[str, Any] | None = None) -> dict
 
 
 def run_job(job: Job, root: str | Path) -> dict[str, Any]:
-    """Run one job (or reuse its finished run) and return its results.csv row."""
+    """Run one job (its folder is replaced when complete) and return its results.csv row;
+    :func:`run_jobs` decides which jobs are finished already."""
     import cv2
     import torch
     from ..sim.run import run_servo
     cv2.setNumThreads(1)
     torch.set_num_threads(1)
     root = Path(root)
-    cfg = job.config()
-    doc = finished(job, root, cfg)
-    if doc is None:
-        final = root / job.rel_dir
-        part = final.with_name(final.name + ".part")
-        shutil.rmtree(part, ignore_errors=True)
-        run_servo(cfg, out=part)
-        shutil.rmtree(final, ignore_errors=True)
-        os.replace(part, final)
-        doc = json.loads((final / "run.json").read_text())
-    return row_from_run(job, doc)
+    final = root / job.rel_dir
+    part = final.with_name(final.name + ".part")
+    shutil.rmtree(part, ignore_errors=True)
+    run_servo(job.config(), out=part)
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(part, final)
+    # the row from the file written, so a fresh run and a reused one give the same row
+    return row_from_run(job, json.loads((final / "run.json").read_text()))
 
 
 def run_jobs(jobs: Sequence[Job], root: str | Path, n_jobs: int = 2,

@@ -49,6 +49,20 @@ def cell_stats(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     return out
 
 
+def _ratio(v: float) -> str:
+    """A limit ratio, in bold when it breaks the limit (DESIGN §5: above 1 + 1e-6)."""
+    return f"**{v:.3g}**" if v > 1 + 1e-6 else f"{v:.3g}"
+
+
+def _plots_section(plots: Mapping[str, Path] | None, root: Path | None) -> list[str]:
+    """Markdown image links to ``plots`` (name -> PNG), relative to the report's folder ``root``."""
+    out = ["## Plots", ""] if plots else []
+    for name, p in (plots or {}).items():
+        rel = Path(p).relative_to(root) if root is not None else Path(p)
+        out += [f"### {name}", "", f"![{name}]({rel.as_posix()})", ""]
+    return out
+
+
 def _num(v: float | None, digits: int = 2) -> str:
     return "–" if v is None or (isinstance(v, float) and not math.isfinite(v)) else f"{v:.{digits}f}"
 
@@ -154,9 +168,8 @@ def limits_table(rows: Sequence[Mapping[str, Any]], systems: Sequence[str], plan
                     st = cell_stats(select(rows, system=system, task=task, initial=ini, scene=scene, planner=pl))
                     if not st.get("n"):
                         continue
-                    flag = lambda v: f"**{v:.3g}**" if v > 1 + 1e-6 else f"{v:.3g}"  # noqa: E731
                     lines.append(f"| {SYSTEM_NAMES.get(system, system)} | {task} | {ini} | {scene} | {pl} | {st['n']} | "
-                                 f"{flag(st['ratio_v'])} | {flag(st['ratio_a'])} | {flag(st['ratio_j'])} | "
+                                 f"{_ratio(st['ratio_v'])} | {_ratio(st['ratio_a'])} | {_ratio(st['ratio_j'])} | "
                                  f"{'yes' if st['position_ok'] else '**no**'} | {_num(st['t_r_over_bound'])} | "
                                  f"{_num(st['t_phi_over_bound'])} |")
     return "\n".join(lines)
@@ -193,11 +206,7 @@ def paper_report(rows: Sequence[Mapping[str, Any]], header: Mapping[str, Any], p
                 "The baselines' numbers are as published (different robots, objects and set-ups); ours from this run.", "",
                 table_iv(rows, planners), ""]
     out += ["## Limits and time-optimality per cell", "", limits_table(rows, systems, planners, tasks), ""]
-    if plots:
-        out += ["## Plots", ""]
-        for name, p in plots.items():
-            rel = Path(p).relative_to(root) if root is not None else Path(p)
-            out += [f"### {name}", "", f"![{name}]({rel.as_posix()})", ""]
+    out += _plots_section(plots, root)
     return "\n".join(out) + "\n"
 
 
@@ -217,14 +226,9 @@ def transfer_report(rows: Sequence[Mapping[str, Any]], header: Mapping[str, Any]
                 continue
             st = cell_stats(rs)
             ts = {ini: cell_stats(select(rs, initial=ini)).get("t_r") for ini in ("small", "large")}
-            flag = lambda v: f"**{v:.3g}**" if v > 1 + 1e-6 else f"{v:.3g}"  # noqa: E731
             out.append(f"| {robot} | {pl} | {st['n']} | {st['converged']}/{st['n']} ({100 * st['converged'] / st['n']:.0f} %) | "
                        f"{st['dx_mm']:.3f} / {st['dy_mm']:.3f} | {st['dphi_deg']:.3f} | {_num(ts['small'])} / {_num(ts['large'])} | "
-                       f"{flag(st['ratio_v'])} | {flag(st['ratio_a'])} | {flag(st['ratio_j'])} | "
+                       f"{_ratio(st['ratio_v'])} | {_ratio(st['ratio_a'])} | {_ratio(st['ratio_j'])} | "
                        f"{'yes' if st['position_ok'] else '**no**'} |")
-    if plots:
-        out += ["", "## Plots", ""]
-        for name, p in plots.items():
-            rel = Path(p).relative_to(root) if root is not None else Path(p)
-            out += [f"![{name}]({rel.as_posix()})", ""]
+    out += [""] + _plots_section(plots, root)
     return "\n".join(out) + "\n"

@@ -357,7 +357,7 @@ def run_servo(cfg: dict[str, Any], out: Path | None = None, robot: RobotModel | 
     writer = None
     if video is not None:
         spec = built.spec
-        writer = ServoVideo(video, 1.0 / spec.camera.T_D, spec.target_px, spec.phi_target)
+        writer = ServoVideo(video, 1.0 / spec.camera.T_D, spec.target_px, spec.phi_target, spec.scene.period)
         built.spec = replace(spec, frame_sink=writer.frame)
     try:
         res = simulate(built.spec)

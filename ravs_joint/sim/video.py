@@ -11,6 +11,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..perception.draw import draw_obb, draw_path, draw_target
 from ..perception.obb import OBB
+from ..servo import image_errors
 
 
 class ServoVideo:
@@ -19,15 +20,17 @@ class ServoVideo:
     Args:
         path: the MP4 file (mp4v codec).
         fps: the camera's frame rate (the video plays in real time).
-        target_px: (2,) ξ in px; ``phi_target`` φ* (rad).
+        target_px: (2,) ξ in px; ``phi_target`` φ* (rad); ``period`` the task's symmetry period (rad).
         max_width: frames wider than this are scaled down (the 2048 px camera) to keep files small.
     """
 
-    def __init__(self, path: str | Path, fps: float, target_px: np.ndarray, phi_target: float, max_width: int = 1024) -> None:
+    def __init__(self, path: str | Path, fps: float, target_px: np.ndarray, phi_target: float, period: float = np.pi,
+                 max_width: int = 1024) -> None:
         self.path = Path(path)
         self.fps = float(fps)
         self.target_px = np.asarray(target_px, float)
         self.phi_target = float(phi_target)
+        self.period = float(period)
         self.max_width = int(max_width)
         self._writer: cv2.VideoWriter | None = None
         self._path_px: list[np.ndarray] = []
@@ -47,9 +50,8 @@ class ServoVideo:
             img = cv2.resize(img, (int(round(img.shape[1] * scale)), int(round(img.shape[0] * scale))), interpolation=cv2.INTER_AREA)
         text = f"t {t:6.3f} s"
         if truth is not None:
-            err = np.hypot(truth.cx - self.target_px[0], truth.cy - self.target_px[1])
-            dphi = np.rad2deg(np.arctan2(np.sin(2 * (truth.angle - self.phi_target)), np.cos(2 * (truth.angle - self.phi_target))) / 2)
-            text += f"   true error {err:7.2f} px  {dphi:+6.2f} deg"
+            e = image_errors(truth.center, truth.angle, self.target_px, self.phi_target, self.period)
+            text += f"   true error {np.hypot(*e.r):7.2f} px  {np.rad2deg(-e.e_phi):+6.2f} deg"
         if obb is None:
             text += "   no detection"
         cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3, cv2.LINE_AA)
