@@ -1,11 +1,12 @@
 """Median time of the renderer and of the detectors on one thread, 640x480 (D435) and 2048x1536
 (acA2040) frames.
 
-`cnn cold` runs the locator and two refiner passes (a first frame, or a lost target); `cnn
-tracking` starts from the previous detection (every later frame of a sequence). Timing is noisy
+`cnn cold` runs the locator and the refiner until its next pass would move the centre by less than
+`detector.cnn.tolerance` (0.5 px; a first frame, or a lost target); `cnn tracking` starts from the
+previous detection (every later frame of a sequence), two passes. Timing is noisy
 on shared machines: medians over many frames, measured in one run.
 
-    python benchmarks/detector_latency.py [--frames 300]
+    python benchmarks/detector_latency.py [--frames 300] [--tasks dsub,horse] [--cameras d435,aca2040]
 """
 
 from __future__ import annotations
@@ -57,15 +58,16 @@ def main() -> None:
     p = argparse.ArgumentParser()
     p.add_argument("--frames", type=int, default=300)
     p.add_argument("--tasks", default="dsub,horse")
+    p.add_argument("--cameras", default="d435,aca2040")
     a = p.parse_args()
     torch.set_num_threads(1)
     print(f"{'task':6} {'camera':8} {'render normal ms':>17} {'render clutter ms':>18}")
     for task in a.tasks.split(","):
-        for camera in ("d435", "aca2040"):
+        for camera in a.cameras.split(","):
             print(f"{task:6} {camera:8} {render_times(task, camera, 'normal'):17.2f} {render_times(task, camera, 'clutter'):18.2f}")
     print(f"{'task':6} {'camera':8} {'detector':14} {'median ms':>10} {'p90 ms':>8}")
     for task in a.tasks.split(","):
-        for camera in ("d435", "aca2040"):
+        for camera in a.cameras.split(","):
             imgs = frames(task, camera, 40)
             for name, kind, kw in (("cnn cold", "cnn", {"track": False}), ("cnn tracking", "cnn", {"track": True}),
                                    ("classical", "classical", {})):

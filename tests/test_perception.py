@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import cv2
 import numpy as np
 import pytest
 
@@ -114,6 +115,16 @@ def test_flat_folder_is_split_75_25(tmp_path):
     assert open_dataset(tmp_path).val == ds.val, "the split is reproducible"
 
 
+@pytest.mark.parametrize("cx, cy, angle, long_side", [(1005.0, 705.0, 0.4, 400.0), (30.0, 1500.0, -1.2, 700.0),
+                                                    (2040.0, 10.0, 2.0, 250.0), (900.0, 800.0, 0.1, 2500.0)])
+def test_a_local_pyramid_crop_reads_the_pixels_of_the_whole_level(cx, cy, angle, long_side):
+    img = np.random.default_rng(3).integers(0, 256, (1536, 2048, 3), dtype=np.uint8)
+    img = cv2.GaussianBlur(img, (0, 0), 2.0)
+    A = crop_affine(cx, cy, angle, long_side)
+    whole, local = Pyramid(img).crop(A).astype(int), Pyramid(img, local=True).crop(A).astype(int)
+    assert np.abs(whole - local).max() <= 1, "the same pixels (up to rounding), at the image borders too"
+
+
 def test_crops_map_the_guess_to_the_crop_centre_at_any_scale():
     img = np.zeros((1536, 2048, 3), np.uint8)
     img[700:711, 1000:1011] = 255                       # a square whose centre is (1005, 705)
@@ -161,6 +172,37 @@ def test_cnn_finds_the_target_among_look_alikes(task, camera):
     assert missed <= 1
     assert np.median(errs) < 0.02            # of the object's length
     assert np.median(angs) < 1.5
+
+
+def test_the_deployed_refiner_is_the_trained_one():
+    """The traced graph (uint8 image in, read-out out) computes what training computes."""
+    import torch
+    from ravs_joint.perception.cnn import _freeze, soft_readout, to_tensor
+    det = load_detector("cnn", task="dsub")
+    crops = np.random.default_rng(0).integers(0, 256, (2, 96, 96, 3), dtype=np.uint8)
+    with torch.inference_mode():
+        r = soft_readout(det.refiner(to_tensor(crops)))
+        got = _freeze(det.refiner, (96, 96), readout=True)(torch.from_numpy(crops)).numpy()
+    want = np.column_stack([r["x"], r["y"], r["code"][:, 0], r["code"][:, 1], r["w"], r["h"], r["presence"]])
+    assert np.allclose(got, want, atol=1e-3)
+
+
+@pytest.mark.parametrize("task, camera", [("dsub", "d435"), ("horse", "aca2040")])
+def test_fast_settings_give_the_same_boxes(task, camera):
+    """bfloat16 coarse stages and the cold path's pixel tolerance against float32 with every pass."""
+    exact = load_detector("cnn", task=task, coarse="float32", tolerance=0.0)
+    fast = load_detector("cnn", task=task, coarse="bfloat16", tolerance=0.5)
+    for img, truth in views(task, camera, 4, "clutter"):
+        for det in (exact, fast):
+            det.reset()
+        a, b = exact.detect(img), fast.detect(img)          # cold
+        assert a is not None and b is not None
+        assert np.hypot(a.cx - b.cx, a.cy - b.cy) < 0.01 * truth.w
+        a, b = exact.detect(img), fast.detect(img)          # tracking
+        assert np.hypot(a.cx - b.cx, a.cy - b.cy) < 0.004 * truth.w
+        assert abs(np.rad2deg(np.arctan2(np.sin(2 * (a.angle - b.angle)), np.cos(2 * (a.angle - b.angle))) / 2)) < 0.3
+    with pytest.raises(ConfigError, match="detector.cnn.coarse"):
+        load_detector("cnn", task=task, coarse="float8")
 
 
 def test_load_detector_errors():

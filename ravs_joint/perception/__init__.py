@@ -33,12 +33,14 @@ def shipped_weights(task: str) -> Path | None:
 
 def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn") -> tuple[dict[str, Any], int]:
     """The cnn settings given (checked), over which the weights' recommended ones apply, and the threads."""
-    from .cnn import CnnParams
+    from .cnn import COARSE, CnnParams
     check_keys(mapping(cfg, where), set(CnnParams.__dataclass_fields__) | {"threads"}, where)
     vals: dict[str, Any] = {}
     for k in ("threshold", "presence", "gate"):
         if k in cfg:
             vals[k] = positive(cfg[k], f"{where}.{k}")
+    if "tolerance" in cfg:
+        vals["tolerance"] = positive(cfg["tolerance"], f"{where}.tolerance", allow_zero=True)
     for k in ("track", "tta"):
         if cfg.get(k) is not None:     # None: the weights file's recommendation
             if not isinstance(cfg[k], bool):
@@ -46,6 +48,10 @@ def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn") -> tuple[di
             vals[k] = cfg[k]
     if "passes" in cfg:
         vals["passes"] = integer(cfg["passes"], f"{where}.passes", minimum=1)
+    if cfg.get("coarse") is not None:
+        if cfg["coarse"] not in COARSE:
+            raise ConfigError(f"{where}.coarse: expected one of {', '.join(COARSE)}, got {cfg['coarse']!r}")
+        vals["coarse"] = cfg["coarse"]
     threads = integer(cfg["threads"], f"{where}.threads", minimum=1) if cfg.get("threads") is not None else 1
     return vals, threads
 

@@ -11,6 +11,10 @@ Both stages see resized images only, so the detector is camera-agnostic.
 While the target is tracked, a frame starts from the previous detection and the locator runs only
 when the refiner loses it (``track``), which halves the latency.
 
+Precision: the coarse stages (the locator and every refiner pass but the last, which only place
+the next crop) run in bfloat16 where the CPU computes it natively (``coarse``), about 1.7x
+faster; the last pass, which gives the output, is always float32.
+
 Angle convention: DESIGN §3 (the long axis, from +u toward +v, wrapped to [−π/2, π/2)).
 """
 
@@ -101,9 +105,12 @@ def letterbox(image: np.ndarray, size: tuple[int, int] = LOC_SIZE) -> tuple[np.n
     s = A[0, 0]
     nw, nh = max(1, int(round(w * s))), max(1, int(round(h * s)))
     small = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_AREA)
-    out = np.zeros((size[0], size[1], 3), np.uint8)
     ox, oy = (size[1] - nw) // 2, (size[0] - nh) // 2
-    out[oy:oy + nh, ox:ox + nw] = small
+    if (nh, nw) == size:
+        out = small                 # the image has the locator's aspect: no border
+    else:
+        out = np.zeros((size[0], size[1], 3), np.uint8)
+        out[oy:oy + nh, ox:ox + nw] = small
     # the exact map of the resize actually done (rounded sizes)
     sx, sy = nw / w, nh / h
     A = np.array([[sx, 0, 0.5 * sx - 0.5 + ox], [0, sy, 0.5 * sy - 0.5 + oy]])
@@ -123,23 +130,69 @@ def crop_affine(cx: float, cy: float, angle: float, long_side: float, size: int 
 
 class Pyramid:
     """An image and its halvings (``cv2.pyrDown``), built on demand; a crop reads the level that
-    leaves a resampling factor in (1/2, 1], so no level is aliased."""
+    leaves a resampling factor in (1/2, 1], so no level is aliased.
 
-    def __init__(self, image: np.ndarray) -> None:
+    ``local``: halve only the crop's footprint (with a margin wider than the pyramid kernel's
+    reach, so the pixels read are those of the whole-image level): for one or two crops of a
+    frame that is much cheaper than halving the whole frame. Without it the levels are built
+    whole and kept, for many crops of one image (training)."""
+
+    MARGIN = 8          # px of a level around a local footprint (the 5-tap kernel reaches 2 per level)
+
+    def __init__(self, image: np.ndarray, local: bool = False) -> None:
         self.levels = [image]
+        self.local = local
+        self._part: tuple[int, int, int, int, int, np.ndarray] | None = None   # lv, x0, y0, x1, y1, level
+
+    def _local_level(self, A: np.ndarray, size: int, lv: int) -> tuple[int, int, np.ndarray]:
+        """Level ``lv`` over the footprint of the crop ``A``: its origin (x0, y0) in original
+        pixels and its pixels. The part built last is kept, a little wider than the footprint
+        (5 % and 4 px of the level on each side), so a second pass near the first reuses it."""
+        H, W = self.levels[0].shape[:2]
+        f = 2 ** lv
+        Ai = cv2.invertAffineTransform(A)
+        c = Ai[:, :2] @ np.array([[0, size - 1, 0, size - 1], [0, 0, size - 1, size - 1]], float) + Ai[:, 2:]
+        m = self.MARGIN * f
+        lo, hi = c.min(1) - m, c.max(1) + m                     # (x, y) of the footprint with margin
+        part = self._part
+        if part is not None and part[0] == lv and part[1] <= max(lo[0], 0) and part[2] <= max(lo[1], 0) \
+                and part[3] >= min(hi[0], W) and part[4] >= min(hi[1], H):
+            return part[1], part[2], part[5]
+        slack = 0.05 * (hi - lo) + 4 * f
+        x0 = int(np.clip(np.floor((lo[0] - slack[0]) / f) * f, 0, max(W - f, 0)))
+        y0 = int(np.clip(np.floor((lo[1] - slack[1]) / f) * f, 0, max(H - f, 0)))
+        x1 = int(np.clip(np.ceil(hi[0] + slack[0]), x0 + f, W))
+        y1 = int(np.clip(np.ceil(hi[1] + slack[1]), y0 + f, H))
+        src = self.levels[0][y0:y1, x0:x1]
+        for _ in range(lv):
+            src = cv2.pyrDown(src)
+        self._part = (lv, x0, y0, x1, y1, src)
+        return x0, y0, src
+
+    def _level(self, scale: float) -> int:
+        h, w = self.levels[0].shape[:2]
+        lv = 0
+        while scale * 2 ** lv < 0.5 and min(h, w) / 2 ** (lv + 1) > 16:
+            lv += 1
+        return lv
 
     def crop(self, A: np.ndarray, size: int = CROP) -> np.ndarray:
-        scale = float(np.sqrt(abs(np.linalg.det(A[:, :2]))))
-        lv = 0
-        while scale * 2 ** lv < 0.5 and min(self.levels[lv].shape[:2]) > 32:
-            lv += 1
-            if lv == len(self.levels):
+        """The ``size``×``size`` crop of the map ``A`` (2, 3) from original pixels to crop pixels."""
+        lv = self._level(float(np.sqrt(abs(np.linalg.det(A[:, :2])))))
+        f = 2 ** lv
+        x0 = y0 = 0
+        if lv == 0:
+            src = self.levels[0]
+        elif self.local:
+            x0, y0, src = self._local_level(A, size, lv)
+        else:
+            while len(self.levels) <= lv:
                 self.levels.append(cv2.pyrDown(self.levels[-1]))
-        f = 2.0 ** lv
-        # cv2.pyrDown centres its output pixel x on input pixel 2x, so u = f · u_lv
-        up = np.array([[f, 0, 0], [0, f, 0], [0, 0, 1.0]])
+            src = self.levels[lv]
+        # cv2.pyrDown centres its output pixel x on input pixel 2x, so u = x0 + f · u_lv
+        up = np.array([[f, 0, x0], [0, f, y0], [0, 0, 1.0]])
         M = np.vstack([A, [0, 0, 1.0]]) @ up
-        return cv2.warpAffine(self.levels[lv], M[:2], (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
+        return cv2.warpAffine(src, M[:2], (size, size), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_REPLICATE)
 
 
 def to_tensor(images: np.ndarray) -> torch.Tensor:
@@ -240,7 +293,12 @@ class CnnParams:
     probability below which a refined candidate is rejected; ``track`` start from the previous
     detection; ``gate`` px scale (in units of the previous long side) of the consistency weight;
     ``passes`` refiner passes; ``tta`` while tracking, average the last pass with the crop turned
-    by π (it lowers the static angle bias the servo converges to; a cold detection skips it)."""
+    by π (it lowers the static angle bias the servo converges to; a cold detection skips it);
+    ``coarse`` the precision of the coarse stages (:data:`COARSE`): ``auto`` is bfloat16 where
+    the CPU has native bfloat16 (AVX512-BF16 or AMX), else float32; ``tolerance`` (px of the
+    image) a cold detection stops refining once the next pass would move the centre less than
+    this (0: always ``passes``): a small target is then done in one pass, a large one, whose
+    pixels demand more, in two."""
 
     threshold: float = 0.2
     presence: float = 0.5
@@ -248,6 +306,59 @@ class CnnParams:
     gate: float = 1.0
     passes: int = 2
     tta: bool = False
+    coarse: str = "auto"
+    tolerance: float = 0.5
+
+    def __post_init__(self) -> None:
+        if self.coarse not in COARSE:
+            raise ConfigError(f"detector.cnn.coarse: expected one of {', '.join(COARSE)}, got {self.coarse!r}")
+
+
+COARSE = ("auto", "bfloat16", "float32")
+#: How much of a refiner pass's correction the next pass still makes: 2-5 % (median) on the
+#: held-out sets, 5.5 % (dsub) and 12 % (horse) at the 90th percentile; 0.1 is used as the bound.
+CONTRACTION = 0.1
+
+
+def native_bfloat16() -> bool:
+    """Whether this CPU runs bfloat16 convolutions natively (oneDNN with AVX512-BF16 or AMX)."""
+    try:
+        return bool(torch.backends.mkldnn.is_available() and torch.ops.mkldnn._is_mkldnn_bf16_supported())
+    except (AttributeError, RuntimeError):
+        return False
+
+
+class _Deployed(nn.Module):
+    """What runs at detection time: the raw image batch (N, H, W, 3) uint8 -> ``net`` in ``dtype``
+    on the normalised input -> float32 output, with the refiner's read-out (:func:`soft_readout`)
+    in the same graph as (N, 7): x, y (crop px), cos 2δ, sin 2δ codes, w, h (crop px), presence
+    logit. One traced graph instead of a dozen eager operations before and after the net."""
+
+    def __init__(self, net: nn.Module, dtype: torch.dtype, readout: bool) -> None:
+        super().__init__()
+        self.net, self.dtype, self.readout = net.to(dtype), dtype, readout
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = self.net(((x.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - MEAN) / STD).to(self.dtype)).float()
+        if not self.readout:
+            return y
+        r = soft_readout(y)
+        return torch.stack([r["x"], r["y"], r["code"][:, 0], r["code"][:, 1], r["w"], r["h"], r["presence"]], 1)
+
+
+def _freeze(net: nn.Module, size: tuple[int, int], dtype: torch.dtype = torch.float32,
+            readout: bool = False) -> torch.jit.ScriptModule:
+    """``net`` wrapped by :class:`_Deployed`, traced and frozen (batch norm folded into the
+    convolutions) in channels-last memory format, which the images already have (H, W, 3)."""
+    m = _Deployed(copy.deepcopy(net).to(memory_format=torch.channels_last), dtype, readout).eval()
+    with torch.inference_mode():
+        return torch.jit.freeze(torch.jit.trace(m, torch.zeros(1, *size, 3, dtype=torch.uint8),
+                                                check_trace=False))   # the check costs a second a run
+
+
+def _batch(images: list[np.ndarray]) -> torch.Tensor:
+    """(N, H, W, 3) uint8 tensor of equal-sized images, sharing memory when N is 1."""
+    return torch.from_numpy(np.ascontiguousarray(images[0])[None] if len(images) == 1 else np.stack(images))
 
 
 class CnnDetector(ImageDetector):
@@ -272,35 +383,39 @@ class CnnDetector(ImageDetector):
         self.params = params
         self.weights = str(weights)
         self.threads = threads
-        self._loc = self._ref = None
+        self._nets_cache: tuple | None = None
 
     def _nets(self):
-        """Both nets traced and frozen (batch norm folded into the convolutions) in channels-last
-        memory format, which the images already have (H, W, 3): about 1.5x faster on one thread."""
-        if self._loc is None:
-            cl = torch.channels_last
-            with torch.inference_mode():
-                self._loc, self._ref = (
-                    torch.jit.freeze(torch.jit.trace(copy.deepcopy(net).to(memory_format=cl),
-                                                     torch.zeros(1, 3, *size).contiguous(memory_format=cl),
-                                                     check_trace=False))   # the check costs a second a run
-                    for net, size in ((self.locator, LOC_SIZE), (self.refiner, (CROP, CROP))))
-        return self._loc, self._ref
+        """The locator, the coarse refiner (every pass but the last) and the final refiner, traced
+        and frozen (:func:`_freeze`; about 1.5x faster on one thread), the coarse ones in the
+        precision ``params.coarse`` asks for."""
+        if self._nets_cache is None:
+            bf16 = self.params.coarse == "bfloat16" or (self.params.coarse == "auto" and native_bfloat16())
+            coarse = torch.bfloat16 if bf16 else torch.float32
+            ref = _freeze(self.refiner, (CROP, CROP), readout=True)
+            self._nets_cache = (_freeze(self.locator, LOC_SIZE, coarse),
+                                _freeze(self.refiner, (CROP, CROP), coarse, readout=True) if bf16 else ref, ref)
+        return self._nets_cache
 
     def candidates(self, image: np.ndarray) -> list[Candidate]:
         """The locator's candidates in ``image`` (checked BGR uint8), best first."""
         small, A = letterbox(image)
-        loc, _ = self._nets()
+        loc = self._nets()[0]
         with torch.inference_mode():
-            out = loc(to_tensor(small))[0].numpy()
+            out = loc(_batch([small]))[0].numpy()
         return locator_candidates(out, A, self.params.threshold)
 
     def refine(self, pyr: Pyramid, cx: float, cy: float, angle: float, w: float, h: float,
-               passes: int | None = None, tta: bool | None = None) -> tuple[OBB, float]:
-        """Refine a guess ``passes`` times (default ``params.passes``), the last one averaged with the
-        crop turned by π when ``tta`` (default ``params.tta``); returns the OBB and the presence
-        probability."""
-        _, ref = self._nets()
+               passes: int | None = None, tta: bool | None = None,
+               tolerance: float | None = None) -> tuple[OBB, float]:
+        """Refine a guess (centre px, angle rad, sizes px) ``passes`` times (default
+        ``params.passes``), the last one averaged with the crop turned by π when ``tta`` (default
+        ``params.tta``); returns the OBB and the presence probability.
+
+        ``tolerance`` (px): stop as soon as a pass's correction of the centre, times
+        :data:`CONTRACTION`, is below it (the next pass would change less than that); every pass
+        is then float32, since any one can be the last."""
+        _, coarse, final = self._nets()
         presence = 0.0
         n = self.params.passes if passes is None else passes
         tta = self.params.tta if tta is None else tta
@@ -308,30 +423,33 @@ class CnnDetector(ImageDetector):
             for k in range(n):
                 angles = [angle, angle + np.pi] if (tta and k == n - 1) else [angle]
                 As = [crop_affine(cx, cy, a, w) for a in angles]
-                out = soft_readout(ref(to_tensor(np.stack([pyr.crop(A) for A in As]))))
-                r = {key: out[key].numpy() for key in ("x", "y", "delta", "w", "h", "presence")}
+                net = final if (k == n - 1 or tolerance is not None) else coarse
+                r = net(_batch([pyr.crop(A) for A in As])).numpy()        # (len(As), 7), see _Deployed
                 sx = sy = sw = sh = cs = sn = 0.0
                 for i, A in enumerate(As):
                     # the crop map is a similarity: invert it in closed form
                     scale2 = A[0, 0] ** 2 + A[0, 1] ** 2
-                    u, v = r["x"][i] - A[0, 2], r["y"][i] - A[1, 2]
+                    u, v = r[i, 0] - A[0, 2], r[i, 1] - A[1, 2]
                     sx += (A[0, 0] * u + A[1, 0] * v) / scale2
                     sy += (A[0, 1] * u + A[1, 1] * v) / scale2
-                    a = angles[i] + float(r["delta"][i])
+                    a = angles[i] + 0.5 * float(np.arctan2(r[i, 3], r[i, 2]))
                     cs += np.cos(2 * a)
                     sn += np.sin(2 * a)
-                    sw += r["w"][i] / np.sqrt(scale2)
-                    sh += r["h"][i] / np.sqrt(scale2)
+                    sw += r[i, 4] / np.sqrt(scale2)
+                    sh += r[i, 5] / np.sqrt(scale2)
                 m = len(As)
+                step = float(np.hypot(sx / m - cx, sy / m - cy))
                 cx, cy, w, h = float(sx / m), float(sy / m), float(sw / m), float(sh / m)
                 angle = 0.5 * float(np.arctan2(sn, cs))
-                presence = float(np.mean(1.0 / (1.0 + np.exp(-r["presence"]))))
+                presence = float(np.mean(1.0 / (1.0 + np.exp(-r[:, 6]))))
+                if tolerance is not None and CONTRACTION * step < tolerance:
+                    break
         return OBB.make(cx, cy, w, h, angle, presence), presence
 
     def _detect(self, img: np.ndarray) -> OBB | None:
         if self.threads:
             torch.set_num_threads(self.threads)
-        pyr = Pyramid(img)
+        pyr = Pyramid(img, local=True)
         P = self.params
         if P.track and self._prev is not None:
             prev = self._prev
@@ -347,7 +465,7 @@ class CnnDetector(ImageDetector):
             cands = sorted(cands, key=lambda c: -c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2))
         for c in cands[:3]:
             # a first frame or a lost target: no test-time augmentation (it is for the steady state)
-            obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h, tta=False)
+            obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h, tta=False, tolerance=P.tolerance or None)
             if pres >= P.presence and self._inside(obb, img):
                 return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, min(1.0, c.score ** 0.5 * pres ** 0.5))
         return None

@@ -47,13 +47,17 @@ class Sprite:
     levels: tuple[SpriteLevel, ...]
     height: float = 0.01
 
+    def level_index(self, ppm: float) -> int:
+        """The index of the coarsest level still at least as fine as ``ppm`` (px per m in the image)."""
+        best = 0
+        for k, lv in enumerate(self.levels):
+            if lv.ppm >= ppm:
+                best = k
+        return best
+
     def level_for(self, ppm: float) -> SpriteLevel:
         """The coarsest level still at least as fine as ``ppm`` (px per m in the image)."""
-        best = self.levels[0]
-        for lv in self.levels:
-            if lv.ppm >= ppm:
-                best = lv
-        return best
+        return self.levels[self.level_index(ppm)]
 
 
 @dataclass

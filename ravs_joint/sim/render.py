@@ -162,6 +162,19 @@ class Renderer:
             self._objects.append((spr, np.array(xy, float), float(yaw),
                                   np.array(self.look.tint, np.float32) * np.float32(np.clip(light, 0.3, 2.0))))
         self._noise: dict[tuple[int, int], np.ndarray] = {}
+        self._lit: dict[tuple[int, int], np.ndarray] = {}
+
+    def _lit_level(self, i: int, lv_index: int) -> np.ndarray:
+        """Object ``i``'s sprite level ``lv_index`` with its colour premultiplied by the object's
+        light and by 255 (BGRA float32, alpha unchanged): computed once per renderer, so a frame
+        composites with one multiply and one add."""
+        key = (i, lv_index)
+        lit = self._lit.get(key)
+        if lit is None:
+            spr, _, _, light = self._objects[i]
+            lit = spr.levels[lv_index].bgra * np.append(light * 255.0, 1.0).astype(np.float32)
+            self._lit[key] = lit
+        return lit
 
     # ------------------------------------------------------------------ geometry
     def _world(self, xy: np.ndarray) -> np.ndarray:
@@ -242,8 +255,10 @@ class Renderer:
         pad = int(np.ceil(np.hypot(*d))) + 3
         sh = self.look.shadow_offset
         shadow_px = np.hypot(*sh) * img_ppm * 3 + 2
-        for spr, xy, yaw, light in self._objects[1:] if hide_target else self._objects:
-            lv = spr.level_for(img_ppm)
+        for i in range(1 if hide_target else 0, len(self._objects)):
+            spr, xy, yaw, _ = self._objects[i]
+            k_lv = spr.level_index(img_ppm)
+            lv = spr.levels[k_lv]
             Hs = self._sprite_H(K, pose, lv, xy, yaw)
             h_, w_ = lv.bgra.shape[:2]
             corners = np.array([[0, 0, 1], [w_ - 1, 0, 1], [w_ - 1, h_ - 1, 1], [0, h_ - 1, 1]], float) @ Hs.T
@@ -258,18 +273,20 @@ class Renderer:
                 continue
             T = np.array([[1, 0, -x0c], [0, 1, -y0c], [0, 0, 1.0]])
             roi = (x1c - x0c, y1c - y0c)
-            layer = cv2.warpPerspective(lv.bgra, T @ Hs, roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
-            bg = out[y0c:y1c, x0c:x1c].astype(np.float32)
+            lit = self._lit_level(i, k_lv)
+            layer = cv2.warpPerspective(lit, T @ Hs, roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
+            if kernel is not None:
+                layer = cv2.filter2D(layer, -1, kernel, borderType=cv2.BORDER_CONSTANT)
+            keep = 1.0 - layer[..., 3]               # what the object leaves of the table
             if self.look.shadow > 0:
                 Hsh = self._sprite_H(K, pose, lv, xy, yaw, np.array(sh))
                 a_sh = cv2.warpPerspective(lv.alpha, T @ Hsh, roi, flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT)
                 k_sh = 2 * int(max(0.5, np.hypot(*sh) * img_ppm)) + 1
                 a_sh = cv2.stackBlur(a_sh, (k_sh, k_sh)) if k_sh > 1 else a_sh
-                bg *= (1.0 - self.look.shadow * a_sh)[..., None]
-            if kernel is not None:
-                layer = cv2.filter2D(layer, -1, kernel, borderType=cv2.BORDER_CONSTANT)
-            bg *= 1.0 - layer[..., 3:4]
-            bg += layer[..., :3] * (light * 255.0)
+                keep *= 1.0 - self.look.shadow * a_sh
+            bg = out[y0c:y1c, x0c:x1c].astype(np.float32)
+            bg *= keep[..., None]
+            bg += layer[..., :3]
             out[y0c:y1c, x0c:x1c] = cv2.convertScaleAbs(bg)     # rounds and saturates to uint8
         return self._add_noise(out, rng)
 
