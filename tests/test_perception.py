@@ -157,6 +157,21 @@ def test_classical_is_sub_pixel_on_normal_scenes():
     assert np.median(errs) < 0.4
 
 
+def test_classical_fits_the_outline_under_perspective():
+    """The views are tilted up to 3 degrees: the fitted outline finds the image of the horse's
+    centre, the box of its silhouette is off by the perspective."""
+    fitted, plain = load_detector("classical", task="horse"), load_detector("classical", task="horse", shape=False)
+    errs: dict[str, list[float]] = {"fitted": [], "plain": []}
+    for img, truth in views("horse", "d435", 12, "normal", seed=5):
+        for name, det in (("fitted", fitted), ("plain", plain)):
+            det.reset()
+            o = det.detect(img)
+            if o is not None and np.hypot(o.cx - truth.cx, o.cy - truth.cy) < 0.25 * truth.w:
+                errs[name].append(np.hypot(o.cx - truth.cx, o.cy - truth.cy))
+    assert len(errs["fitted"]) >= 6
+    assert np.median(errs["fitted"]) < 0.3 and np.median(errs["fitted"]) < np.median(errs["plain"])
+
+
 @pytest.mark.parametrize("task, camera", [("dsub", "d435"), ("horse", "aca2040")])
 def test_cnn_finds_the_target_among_look_alikes(task, camera):
     det = load_detector("cnn", task=task)

@@ -5,7 +5,8 @@
 ``detect_frame(frame)`` for the simulated loop:
 
 - ``oracle``: the simulated ground truth plus noise (no image);
-- ``classical``: OpenCV segmentation and a sub-pixel box (:mod:`.classical`);
+- ``classical``: OpenCV segmentation and a sub-pixel box (:mod:`.classical`), with the task's
+  outline fitted under perspective where a shape model ships for it (:mod:`.shape`);
 - ``cnn``: the two-stage network (:mod:`.cnn`), with the weights shipped for a task
   (``weights/TASK.pt``) or a file from ``ravs-joint train``.
 """
@@ -20,9 +21,11 @@ from ..errors import ConfigError
 from .classical import ClassicalDetector, ClassicalParams
 from .obb import OBB
 from .oracle import OracleDetector, OracleParams
+from .shape import ShapeModel
 
 DETECTORS = ("oracle", "classical", "cnn")
 WEIGHTS_DIR = Path(__file__).parent / "weights"
+SHAPES_DIR = Path(__file__).parent / "shapes"
 
 
 def shipped_weights(task: str) -> Path | None:
@@ -56,6 +59,20 @@ def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn") -> tuple[di
     return vals, threads
 
 
+def _shape_model(shape: Any, task: str | None) -> ShapeModel | None:
+    """The classical detector's shape model: ``shape`` a file, False for none, or None for the
+    one shipped for ``task`` (if any)."""
+    if shape is False or (isinstance(shape, str) and shape.lower() in ("none", "false")):
+        return None
+    if shape is None:
+        name = Path(task).stem if task else None
+        path = SHAPES_DIR / f"{name}.npz" if name else None
+        return ShapeModel.load(path) if path is not None and path.is_file() else None
+    if not isinstance(shape, (str, Path)):
+        raise ConfigError(f"detector.classical.shape: expected a shape file, false or null, got {shape!r}")
+    return ShapeModel.load(shape)
+
+
 def load_detector(kind: str, task: str | None = None, weights: str | None = None, seed: int = 0, **params: Any):
     """Build a detector by ``kind`` (``oracle``, ``classical`` or ``cnn``).
 
@@ -65,7 +82,8 @@ def load_detector(kind: str, task: str | None = None, weights: str | None = None
         weights: a weights file for ``cnn`` (overrides the task's shipped weights).
         seed: the oracle's noise seed.
         params: the detector's own settings (``OracleParams``, ``ClassicalParams``, ``CnnParams``
-            fields, and ``threads`` for the cnn).
+            fields, ``threads`` for the cnn, ``shape`` for the classical: a shape file, False
+            for none, default the one shipped for the task).
 
     Raises:
         ConfigError: unknown kind, bad settings, no weights for the task, unreadable weights.
@@ -73,11 +91,12 @@ def load_detector(kind: str, task: str | None = None, weights: str | None = None
     if kind == "oracle":
         return OracleDetector(OracleParams.from_config(params), seed=seed)
     if kind == "classical":
-        p = dict(params)
+        p = {k: v for k, v in params.items() if v is not None}
+        shape = p.pop("shape", None)
         if "aspect" not in p and task is not None:
             size = load_named("tasks", task).get("object_size") or [2.4, 1.0]
             p["aspect"] = float(size[0]) / float(size[1])
-        return ClassicalDetector(ClassicalParams.from_config(p))
+        return ClassicalDetector(ClassicalParams.from_config(p), _shape_model(shape, task))
     if kind == "cnn":
         from .cnn import CnnDetector  # torch is imported only when a network is used
         if weights is None:
@@ -95,4 +114,4 @@ def load_detector(kind: str, task: str | None = None, weights: str | None = None
 
 
 __all__ = ["OBB", "OracleDetector", "OracleParams", "ClassicalDetector", "ClassicalParams", "load_detector",
-           "shipped_weights", "DETECTORS"]
+           "shipped_weights", "DETECTORS", "SHAPES_DIR", "WEIGHTS_DIR"]

@@ -14,10 +14,16 @@
    the task's aspect (:func:`aspect_box`) gives the angle; each side is then placed by a
    quadratic fitted to the crossings within ``band`` px of the extreme (:func:`robust_extreme`),
    not by one noisy extreme point (a horse's ear tip or hoof).
+5. Perspective fit: where the task has a shape model (its outline, :mod:`.shape`), the
+   homography from the object's plane to the image is fitted to those edge points, starting from
+   the box of 4., and the box is the homography's image of the object's box. A tilted camera
+   puts the image of the object's centre off the centre of its silhouette's box (up to 0.6 px for
+   the horse at 640×480 with 3° of tilt); the fit is right under perspective, and it uses every
+   edge point, not only the extremes. Without a shape model, the box of 4. is the result.
 
-It needs no training and knows the task only by its aspect ratio; it fails where the target does
-not stand out from the table (a brown horse on wood) and cannot tell look-alikes of the same
-aspect apart: the baseline the learned detector is measured against.
+It needs no training and knows the task only by its aspect ratio and, optionally, its outline;
+it fails where the target does not stand out from the table (a brown horse on wood) and cannot
+tell look-alikes of the same aspect apart: the baseline the learned detector is measured against.
 """
 
 from __future__ import annotations
@@ -31,13 +37,17 @@ import numpy as np
 from ..config import check_keys, mapping, positive
 from .image import ImageDetector
 from .obb import OBB
+from .shape import ShapeModel, box_of, fit_shape
 
 
 @dataclass(frozen=True)
 class ClassicalParams:
     """Attributes: ``aspect`` long/short side of the target; ``aspect_tol`` log-ratio tolerance;
     ``min_contrast`` grey-level floor of the segmentation threshold; ``min_area``, ``max_area``
-    candidate area as a fraction of the image; ``gate`` consistency scale (previous long sides)."""
+    candidate area as a fraction of the image; ``gate`` consistency scale (previous long sides);
+    ``shadow_dev`` channel spread (ratio) below which a dimmed pixel is shadow; ``band`` px of the
+    side fits; ``fit_iters`` Gauss-Newton steps of the perspective fit; ``fit_rms`` px, the RMS
+    edge residual above which the fit is not trusted (the box of the extremes is kept)."""
 
     aspect: float = 2.4
     aspect_tol: float = 0.25
@@ -47,6 +57,8 @@ class ClassicalParams:
     gate: float = 1.0
     shadow_dev: float = 0.08
     band: float = 1.0
+    fit_iters: float = 4
+    fit_rms: float = 1.5
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], where: str = "detector.classical") -> "ClassicalParams":
@@ -154,9 +166,14 @@ class ClassicalDetector(ImageDetector):
     WORK = 320          # px, the long side of the segmentation image
     BG = (80, 60)       # background image size
 
-    def __init__(self, params: ClassicalParams | None = None) -> None:
+    def __init__(self, params: ClassicalParams | None = None, shape: ShapeModel | None = None) -> None:
+        """Args:
+            params: the settings.
+            shape: the target's outline for the perspective fit (step 5), or None.
+        """
         super().__init__()
         self.params = params or ClassicalParams()
+        self.shape = shape
 
     def _detect(self, img: np.ndarray) -> OBB | None:
         H, W = img.shape[:2]
@@ -226,4 +243,8 @@ class ClassicalDetector(ImageDetector):
         if len(pts) < 5:
             return None
         hull = cv2.convexHull(pts.astype(np.float32)).reshape(-1, 2).astype(float)
-        return box_at_angle(pts, aspect_box(hull, P.aspect).angle, P.band)
+        box = box_at_angle(pts, aspect_box(hull, P.aspect).angle, P.band)
+        if self.shape is None:
+            return box
+        fit = fit_shape(self.shape, pts, box, int(P.fit_iters))
+        return box_of(fit.H, self.shape.aspect) if fit.rms <= P.fit_rms and fit.matched > 0.5 else box

@@ -37,7 +37,10 @@ detector:
   kind: oracle          # oracle | classical | cnn (set by --detector)
   latency: 0.008        # s, capture to detection landing, fixed per run (run.json also gives the measured time)
   weights: null         # cnn weights file; null = the weights shipped for the task
-  classical: {}         # ClassicalParams: aspect (null = the task's), aspect_tol, min_contrast, min_area, max_area, gate
+  classical:            # also any ClassicalParams field: aspect (the task's by default), aspect_tol, min_contrast, min_area, max_area, gate, shadow_dev, band
+    shape: null         # outline for the perspective fit: a .npz file, false for none, null = the one shipped for the task
+    fit_iters: 4        # Gauss-Newton steps of the perspective fit
+    fit_rms: 1.5        # px, edge residual RMS above which the fit is not trusted (the silhouette box is kept)
   cnn:
     threads: 1          # torch threads of the detector
     track: true         # start each frame from the previous detection (the locator runs when it is lost)
