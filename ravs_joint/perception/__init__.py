@@ -36,7 +36,7 @@ def shipped_weights(task: str) -> Path | None:
 
 def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn") -> tuple[dict[str, Any], int]:
     """The cnn settings given (checked), over which the weights' recommended ones apply, and the threads."""
-    from .cnn import COARSE, CnnParams
+    from .cnn import CnnParams
     check_keys(mapping(cfg, where), set(CnnParams.__dataclass_fields__) | {"threads"}, where)
     vals: dict[str, Any] = {}
     for k in ("threshold", "presence", "gate"):
@@ -52,9 +52,7 @@ def _cnn_params(cfg: Mapping[str, Any], where: str = "detector.cnn") -> tuple[di
     if "passes" in cfg:
         vals["passes"] = integer(cfg["passes"], f"{where}.passes", minimum=1)
     if cfg.get("coarse") is not None:
-        if cfg["coarse"] not in COARSE:
-            raise ConfigError(f"{where}.coarse: expected one of {', '.join(COARSE)}, got {cfg['coarse']!r}")
-        vals["coarse"] = cfg["coarse"]
+        vals["coarse"] = cfg["coarse"]          # checked by CnnParams
     threads = integer(cfg["threads"], f"{where}.threads", minimum=1) if cfg.get("threads") is not None else 1
     return vals, threads
 

@@ -165,9 +165,13 @@ def initial_homographies(box: OBB) -> list[np.ndarray]:
 
 def fit_shape(model: ShapeModel, edges: np.ndarray, box: OBB, iters: int = 4) -> ShapeFit:
     """The best fit of ``model`` to ``edges`` (M, 2) px from a first ``box``: each start of
-    :func:`initial_homographies` refined 3 steps, the one of least RMS then ``iters`` more."""
+    :func:`initial_homographies` refined 3 steps, the one of least RMS then ``iters`` more. The
+    starts use as many model points as there are edge points (a small image has fewer), the
+    last steps all of them."""
     tree = cKDTree(edges)
-    fits = [fit_homography(H0, model, edges, 3, tree=tree) for H0 in initial_homographies(box)]
+    stride = max(1, len(model.points) // max(len(edges), 400))
+    coarse = ShapeModel(model.points[::stride], model.normals[::stride], model.aspect, model.name) if stride > 1 else model
+    fits = [fit_homography(H0, coarse, edges, 3, tree=tree) for H0 in initial_homographies(box)]
     best = min(fits, key=lambda f: f.rms if f.matched > 0.5 else np.inf)
     return fit_homography(best.H, model, edges, iters, tree=tree)
 
