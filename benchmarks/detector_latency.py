@@ -2,7 +2,7 @@
 (acA2040) frames.
 
 `cnn cold` runs the locator and the refiner until its next pass would move the centre by less than
-`detector.cnn.tolerance` (0.5 px; a first frame, or a lost target); `cnn tracking` starts from the
+`detector.cnn.tolerance` (0.75 px; a first frame, or a lost target); `cnn tracking` starts from the
 previous detection (every later frame of a sequence), two passes. Timing is noisy
 on shared machines: medians over many frames, measured in one run.
 

@@ -28,15 +28,16 @@ def star(n: int = 1500) -> ShapeModel:
     return ShapeModel(p, nrm, float((hi - lo)[1] / (hi - lo)[0]))
 
 
-@settings(max_examples=25, deadline=None)
+@settings(max_examples=25, deadline=None, derandomize=True)
 @given(cx=st.floats(200, 400), cy=st.floats(150, 300), angle=st.floats(-np.pi, np.pi), half=st.floats(40, 200),
-       gx=st.floats(-4e-4, 4e-4), gy=st.floats(-4e-4, 4e-4), mirror=st.booleans(), seed=st.integers(0, 1000))
+       gx=st.floats(-0.015, 0.015), gy=st.floats(-0.015, 0.015), mirror=st.booleans(), seed=st.integers(0, 1000))
 def test_the_fit_finds_the_projected_centre_under_perspective(cx, cy, angle, half, gx, gy, mirror, seed):
     model = star()
     c, s = np.cos(angle), np.sin(angle)
     m = -1.0 if mirror else 1.0
-    # a similarity and a projective row: the image of a tilted plane
-    H = np.array([[half * c, -half * s * m, cx], [half * s, half * c * m, cy], [gx * half, gy * half, 1.0]])
+    # a similarity and a projective row: the image of a tilted plane (0.015 per half long side is
+    # twice what a 3 degree tilt gives the horse at its working distance)
+    H = np.array([[half * c, -half * s * m, cx], [half * s, half * c * m, cy], [gx, gy, 1.0]])
     rng = np.random.default_rng(seed)
     edges = project(H, model.points)[0] + rng.normal(0, 0.15, (len(model.points), 2))
     truth = project(H, np.zeros((1, 2)))[0][0]

@@ -307,7 +307,7 @@ class CnnParams:
     passes: int = 2
     tta: bool = False
     coarse: str = "auto"
-    tolerance: float = 0.5
+    tolerance: float = 0.75
 
     def __post_init__(self) -> None:
         if self.coarse not in COARSE:

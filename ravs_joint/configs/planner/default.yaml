@@ -45,7 +45,7 @@ detector:
     threads: 1          # torch threads of the detector
     track: true         # start each frame from the previous detection (the locator runs when it is lost)
     passes: 2           # refiner passes
-    tolerance: 0.5      # px: a first frame stops refining once the next pass would move the centre less (0: always all passes)
+    tolerance: 0.75     # px: a first frame stops refining once the next pass would move the centre less (0: always all passes)
     tta: null           # also read the crop turned by pi in the last pass; null = as the weights recommend (horse: true)
     coarse: auto        # precision of the locator and all refiner passes but the last: auto (bfloat16 if the CPU has it natively), bfloat16, float32
   oracle:
