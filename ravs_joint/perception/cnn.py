@@ -199,8 +199,12 @@ def to_tensor(images: np.ndarray) -> torch.Tensor:
     """(N, H, W, 3) or (H, W, 3) uint8 BGR -> (N, 3, H, W) float32, normalised, in channels-last
     memory format (the image's own layout, so no copy is made to reorder it)."""
     a = images[None] if images.ndim == 3 else images
-    t = torch.from_numpy(np.ascontiguousarray(a)).permute(0, 3, 1, 2).float()
-    return (t * (1.0 / 255.0) - MEAN) / STD
+    return normalise(torch.from_numpy(np.ascontiguousarray(a)).permute(0, 3, 1, 2))
+
+
+def normalise(t: torch.Tensor) -> torch.Tensor:
+    """(N, 3, H, W) grey levels 0-255 (any dtype) -> float32 network input, (t / 255 - MEAN) / STD."""
+    return (t.float() * (1.0 / 255.0) - MEAN) / STD
 
 
 # ----------------------------------------------------------------------------- decoding
@@ -339,7 +343,7 @@ class _Deployed(nn.Module):
         self.net, self.dtype, self.readout = net.to(dtype), dtype, readout
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        y = self.net(((x.permute(0, 3, 1, 2).float() * (1.0 / 255.0) - MEAN) / STD).to(self.dtype)).float()
+        y = self.net(normalise(x.permute(0, 3, 1, 2)).to(self.dtype)).float()
         if not self.readout:
             return y
         r = soft_readout(y)

@@ -55,10 +55,6 @@ class Sprite:
                 best = k
         return best
 
-    def level_for(self, ppm: float) -> SpriteLevel:
-        """The coarsest level still at least as fine as ``ppm`` (px per m in the image)."""
-        return self.levels[self.level_index(ppm)]
-
 
 @dataclass
 class _Painter:
