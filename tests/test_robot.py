@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import re
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -142,3 +144,43 @@ def test_default_limits_are_documented_multiples():
 def test_example_robot_data_by_name():
     r = RobotModel("ur10", "tool0", default_limits=True)
     assert r.nv == 6 and r.urdf_path.name == "ur10_robot.urdf"
+
+
+@settings(max_examples=10, deadline=None)
+@given(seed=st.integers(0, 2**31 - 1))
+def test_with_own_data_shares_the_model_not_the_kinematics_cache(seed):
+    original = robot("kinova")  # continuous joints: nq != nv
+    copy = original.with_own_data()
+    assert copy.model is original.model and copy.limits is original.limits
+    assert copy.data is not original.data
+    rng = np.random.default_rng(seed)
+    q = original.integrate(original.home_q, rng.uniform(-1.0, 1.0, original.nv))
+    np.testing.assert_allclose(copy.camera_pose(q).homogeneous, original.camera_pose(q).homogeneous, atol=1e-12)
+    before = original.data.oMf[original.camera_frame_id].homogeneous.copy()
+    copy.camera_pose_and_jacobian(copy.integrate(q, rng.uniform(-1.0, 1.0, copy.nv)))
+    copy.frame_pose(copy.home_q, copy.ee_frame)
+    np.testing.assert_array_equal(original.data.oMf[original.camera_frame_id].homogeneous, before)
+
+
+@pytest.mark.parametrize("call", [
+    lambda r, q: r.camera_pose(q),
+    lambda r, q: r.camera_jacobian(q),
+    lambda r, q: r.camera_pose_and_jacobian(q),
+    lambda r, q: r.frame_pose(q, r.ee_frame),
+    lambda r, q: r.integrate(q, np.zeros(r.nv)),
+    lambda r, q: r.difference(q, r.home_q),
+    lambda r, q: r.difference(r.home_q, q),
+    lambda r, q: r.angles_from_q(q),
+], ids=["camera_pose", "camera_jacobian", "camera_pose_and_jacobian", "frame_pose", "integrate",
+        "difference_q0", "difference_q1", "angles_from_q"])
+@pytest.mark.parametrize("shape", [(6,), (10,), (9, 1), ()])
+def test_a_wrong_q_shape_is_a_value_error_naming_the_shapes(call, shape):
+    r = robot("kinova")  # nq = 9, nv = 6: the angles (6,) are the likely mistake
+    with pytest.raises(ValueError, match=rf"must have shape \(nq,\) = \(9,\), got {re.escape(str(shape))}$"):
+        call(r, np.zeros(shape))
+
+
+def test_a_wrong_motion_shape_is_a_value_error_naming_the_shapes():
+    r = robot("kinova")
+    with pytest.raises(ValueError, match=r"dq must have shape \(nv,\) = \(6,\), got \(9,\)"):
+        r.integrate(r.home_q, np.zeros(9))
