@@ -18,11 +18,11 @@ import numpy as np
 import torch
 
 from ravs_joint.perception import load_detector
-from ravs_joint.sim.datasets import TaskView, load_cameras, random_scene, random_view
+from ravs_joint.sim.datasets import load_cameras, load_task, random_scene, random_view
 
 
 def frames(task: str, camera: str, n: int, seed: int = 99):
-    tv, cam = TaskView.load(task), load_cameras([camera])[0]
+    tv, cam = load_task(task), load_cameras([camera])[0]
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < n:
@@ -37,7 +37,7 @@ def render_times(task: str, camera: str, scene: str, n: int = 100) -> float:
     """Median ms to render one frame of a servo-like sequence (the camera moving, blur on)."""
     import cv2
     cv2.setNumThreads(1)
-    tv, cam = TaskView.load(task), load_cameras([camera])[0]
+    tv, cam = load_task(task), load_cameras([camera])[0]
     rng = np.random.default_rng(7)
     ts = []
     for _ in range(4):

@@ -9,8 +9,10 @@ only knows files and dictionaries.
 from __future__ import annotations
 
 import copy
+from dataclasses import field
+from dataclasses import fields as dataclass_fields
 from pathlib import Path
-from typing import Any, Iterable, Mapping
+from typing import Any, Callable, ClassVar, Iterable, Mapping
 
 import yaml
 
@@ -160,3 +162,82 @@ def numbers(value: Any, where: str, n: int | None = None) -> list[float]:
     if n is not None and len(value) != n:
         raise ConfigError(f"{where}: expected {n} numbers, got {len(value)}")
     return [number(v, f"{where}[{i}]") for i, v in enumerate(value)]
+
+
+# --- typed parameter sections -------------------------------------------------------------
+
+Check = Callable[[Any, str], Any]
+
+
+def non_negative(value: Any, where: str) -> float:
+    """``value`` as a finite float ≥ 0."""
+    return positive(value, where, allow_zero=True)
+
+
+def at_least(minimum: int) -> Check:
+    """A check: an integer (not a bool) of at least ``minimum``."""
+    def check(value: Any, where: str) -> int:
+        return integer(value, where, minimum=minimum)
+    return check
+
+
+def boolean(value: Any, where: str) -> bool:
+    """``value`` if it is exactly true or false (YAML ``true``/``false``; not 1, not 'yes')."""
+    if not isinstance(value, bool):
+        raise ConfigError(f"{where}: expected true or false, got {value!r}")
+    return value
+
+
+def optional(check: Check) -> Check:
+    """A check that lets None through (None: decided later, e.g. by a weights file)."""
+    def opt(value: Any, where: str) -> Any:
+        return None if value is None else check(value, where)
+    return opt
+
+
+def tuple_of(n: int, check: Check = number) -> Check:
+    """A check: a list of ``n`` values, each passing ``check``, as a tuple."""
+    def tup(value: Any, where: str) -> tuple:
+        if not isinstance(value, (list, tuple)) or len(value) != n:
+            raise ConfigError(f"{where}: expected a list of {n} values, got {value!r}")
+        return tuple(check(v, f"{where}[{i}]") for i, v in enumerate(value))
+    return tup
+
+
+def param(default: Any, check: Check) -> Any:
+    """A field of a :class:`Params` section: its default and the check its configured value passes."""
+    return field(default=default, metadata={"check": check})
+
+
+class Params:
+    """Base of the frozen parameter dataclasses read from one configuration section.
+
+    Each field is declared with :func:`param` (default and check); :meth:`from_config` refuses
+    unknown keys, checks every given value under its dotted name and keeps the defaults of the
+    others. Cross-field rules go in ``__post_init__`` and raise :class:`ConfigError`.
+    ``SECTION`` is the dotted name errors use by default.
+    """
+
+    SECTION: ClassVar[str] = ""
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any] | None, where: str | None = None):
+        where = where or cls.SECTION
+        cfg = mapping({} if cfg is None else cfg, where)
+        fields_ = {f.name: f for f in dataclass_fields(cls)}  # type: ignore[arg-type]
+        check_keys(cfg, fields_, where)
+        values = {name: f.metadata["check"](cfg[name], f"{where}.{name}") for name, f in fields_.items()
+                  if name in cfg and "check" in f.metadata}
+        return cls(**values)
+
+    def as_config(self) -> dict[str, Any]:
+        """The effective values as a plain mapping (tuples as lists), as run.json prints them."""
+        return {f.name: _plain(getattr(self, f.name)) for f in dataclass_fields(self)}  # type: ignore[arg-type]
+
+
+def _plain(value: Any) -> Any:
+    if isinstance(value, tuple):
+        return [_plain(v) for v in value]
+    if isinstance(value, Params):
+        return value.as_config()
+    return value

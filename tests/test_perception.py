@@ -9,11 +9,12 @@ import pytest
 from ravs_joint.errors import ConfigError, ImageError
 from ravs_joint.perception import load_detector
 from ravs_joint.perception.classical import aspect_box
-from ravs_joint.perception.cnn import Pyramid, crop_affine, letterbox
+from ravs_joint.perception.geometry import crop_affine, letterbox
+from ravs_joint.perception.pyramid import Pyramid
 from ravs_joint.perception.dataset import obb_from_corners, open_dataset, read_label, write_label
 from ravs_joint.perception.metrics import Evaluation, average_precision, obb_iou
 from ravs_joint.perception.obb import OBB
-from ravs_joint.sim.datasets import TaskView, load_cameras, random_scene, random_view
+from ravs_joint.sim.datasets import load_cameras, load_task, random_scene, random_view
 
 BAD_IMAGES = [
     ("not an array", [[1, 2, 3]], "numpy array"),
@@ -27,7 +28,7 @@ UNIFORM = [np.zeros((480, 640, 3), np.uint8), np.full((480, 640, 3), 255, np.uin
 
 
 def views(task: str, camera: str, n: int, scene: str = "clutter", seed: int = 3):
-    tv, cam = TaskView.load(task), load_cameras([camera])[0]
+    tv, cam = load_task(task), load_cameras([camera])[0]
     rng = np.random.default_rng(seed)
     out = []
     while len(out) < n:
@@ -51,9 +52,10 @@ def test_uniform_and_saturated_images_give_none(kind):
     det = load_detector(kind, task="dsub")
     for img in UNIFORM:
         assert det.detect(img) is None
-    # a grey image is accepted (expanded to BGR): the detector runs on it and answers an OBB or None
+    # a grey image of noise is accepted (expanded to BGR): whatever it answers is a box in the image
     out = det.detect(np.random.default_rng(0).integers(0, 255, (240, 320), dtype=np.uint8))
-    assert out is None or isinstance(out, OBB)
+    if out is not None:
+        assert np.all(np.isfinite(out.as_array())) and 0 <= out.cx <= 320 and 0 <= out.cy <= 240 and out.w >= out.h > 0
     img, truth = views("dsub", "d435", 1, "normal")[0]
     det.reset()
     grey = det.detect(np.ascontiguousarray(img[..., 1]))
@@ -192,12 +194,13 @@ def test_cnn_finds_the_target_among_look_alikes(task, camera):
 def test_the_deployed_refiner_is_the_trained_one():
     """The traced graph (uint8 image in, read-out out) computes what training computes."""
     import torch
-    from ravs_joint.perception.cnn import _freeze, soft_readout, to_tensor
+    from ravs_joint.perception.decoding import soft_readout, to_tensor
+    from ravs_joint.perception.deploy import freeze
     det = load_detector("cnn", task="dsub")
     crops = np.random.default_rng(0).integers(0, 256, (2, 96, 96, 3), dtype=np.uint8)
     with torch.inference_mode():
         r = soft_readout(det.refiner(to_tensor(crops)))
-        got = _freeze(det.refiner, (96, 96), readout=True)(torch.from_numpy(crops)).numpy()
+        got = freeze(det.refiner, (96, 96), readout=True)(torch.from_numpy(crops)).numpy()
     want = np.column_stack([r["x"], r["y"], r["code"][:, 0], r["code"][:, 1], r["w"], r["h"], r["presence"]])
     assert np.allclose(got, want, atol=1e-3)
 
@@ -232,7 +235,7 @@ def test_load_detector_errors():
 
 
 def test_classical_subpixel_pieces():
-    from ravs_joint.perception.classical import iso_crossings, object_distance, robust_extreme
+    from ravs_joint.perception.edges import iso_crossings, object_distance, robust_extreme
     # a ramp d = 10 x crosses 25 at x = 2.5 on every row, exactly
     d = np.tile(np.arange(8, dtype=np.float32) * 10, (5, 1))
     pts = iso_crossings(d, 25.0, np.ones_like(d, bool))
@@ -257,3 +260,14 @@ def test_classical_subpixel_pieces():
     roi[1] = (30, 30, 30)                            # dark object part
     dist = object_distance(roi, bg, 0.08)
     assert dist[0].max() < 5 and dist[1].min() > 80 and dist[2:].max() == 0
+
+
+def test_datasets_and_the_torch_free_perception_modules_import_without_torch():
+    """Exporting a dataset needs no network: the rendered sources, the geometry of the inputs, the
+    pyramid and the augmentation import without torch."""
+    import subprocess
+    import sys
+    code = ("import sys, ravs_joint.sim.datasets, ravs_joint.perception.geometry, ravs_joint.perception.pyramid, "
+            "ravs_joint.perception.augment, ravs_joint.perception.edges; assert 'torch' not in sys.modules, 'torch imported'")
+    p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
+    assert p.returncode == 0, p.stderr

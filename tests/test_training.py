@@ -10,9 +10,10 @@ import numpy as np
 import pytest
 import torch
 
-from ravs_joint.perception.cnn import load_weights
+from ravs_joint.perception.augment import FolderSource, locator_example
 from ravs_joint.perception.dataset import open_dataset
-from ravs_joint.perception.training import FolderSource, TrainParams, locator_example, train
+from ravs_joint.perception.training import TrainParams, train
+from ravs_joint.perception.weights_io import load_weights
 
 
 def cli(*args: str) -> subprocess.CompletedProcess:
@@ -35,6 +36,20 @@ def test_export_writes_images_and_labels(folder):
     img, labels = ds.load(0)
     assert img.shape == (480, 640, 3) and len(labels) == 1
     assert 0 < labels[0].cx < 640 and labels[0].w > labels[0].h > 5
+
+
+def test_export_takes_a_task_file_with_one_working_distance(tmp_path):
+    """Failed before (a TypeError, exit 1): a scalar ``working_distance`` in a task file."""
+    import yaml
+    from ravs_joint.config import CONFIG_DIR
+    cfg = yaml.safe_load((CONFIG_DIR / "tasks" / "dsub.yaml").read_text())
+    cfg["working_distance"] = 0.3
+    task = tmp_path / "that.yaml"
+    task.write_text(yaml.safe_dump(cfg))
+    p = cli("dataset", "export", "--task", str(task), "--scene", "normal", "--n", "2", "--cameras", "d435", "--out",
+            str(tmp_path / "out"), "--quiet")
+    assert p.returncode == 0, p.stderr
+    assert len(open_dataset(tmp_path / "out").images) == 2
 
 
 def test_loss_falls_on_a_new_object(folder):

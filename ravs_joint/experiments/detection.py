@@ -16,7 +16,7 @@ import math
 import sys
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable, Iterator
 
 import cv2
 import numpy as np
@@ -103,8 +103,9 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16,
     takes ``batch`` locator inputs and ``2·batch`` refiner crops from them, augmented.
     ``init``: a weights file or a task name to start from (its shipped weights).
     """
-    from ..perception.cnn import load_weights
-    from ..perception.training import FolderSource, TrainParams, save, train
+    from ..perception.augment import FolderSource
+    from ..perception.training import TrainParams, save, train
+    from ..perception.weights_io import load_weights
     if epochs < 1 or batch < 1 or not (lr > 0):
         raise ConfigError("--epochs and --batch must be at least 1 and --lr positive")
     if not 0 <= val_fraction < 1:
@@ -146,67 +147,83 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16,
     return figures
 
 
-def detect_media(model: str, out: str, video: str | None = None, images: str | None = None, task: str | None = None,
-                 fps: float = 30.0, quiet: bool = False) -> dict[str, Any]:
-    """Run a detector over a video file or an image folder (tracking across frames); writes
-    ``out/detections.csv`` (frame, t_s, cx, cy, w, h, angle_deg, score; empty fields when none)
-    and ``out/annotated.mp4``. Returns counts and the median detector time."""
-    if (video is None) == (images is None):
-        raise ConfigError("detect: give exactly one of --video FILE or --images DIR")
-    det = make_detector(model, task, track=True)
-    frames: Any
+def _media_frames(video: str | None, images: str | None, fps: float) -> tuple[Iterator[np.ndarray | None], float, Callable[[], None]]:
+    """The frames of a video file or an image folder (None for an unreadable one), their rate
+    (the video's own, else ``fps``) and what releases the source.
+
+    Raises:
+        ConfigError: no such video, one OpenCV cannot open, or no images in the folder.
+    """
     if video is not None:
         if not Path(video).is_file():
             raise ConfigError(f"--video {video}: no such file")
         cap = cv2.VideoCapture(str(video))
         if not cap.isOpened():
+            cap.release()
             raise ConfigError(f"--video {video}: OpenCV cannot open it")
-        fps = cap.get(cv2.CAP_PROP_FPS) or fps
 
-        def gen():
+        def gen() -> Iterator[np.ndarray]:
             while True:
                 ok, frame = cap.read()
                 if not ok:
                     break
                 yield frame
-        frames = gen()
-    else:
-        folder = Path(images)
-        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp")) if folder.is_dir() else []
-        if not files:
-            raise ConfigError(f"--images {images}: no images there")
-        frames = (cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files)
+        return gen(), cap.get(cv2.CAP_PROP_FPS) or fps, cap.release
+    folder = Path(images or "")
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp")) if folder.is_dir() else []
+    if not files:
+        raise ConfigError(f"--images {images}: no images there")
+    return (cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files), fps, lambda: None
+
+
+def _csv_row(n: int, fps: float, obb) -> list[Any]:
+    """The detections.csv row of frame ``n``: frame, t_s, then the box or six empty fields."""
+    row: list[Any] = [n, f"{n / fps:.4f}"]
+    return row + ([f"{obb.cx:.3f}", f"{obb.cy:.3f}", f"{obb.w:.3f}", f"{obb.h:.3f}", f"{np.rad2deg(obb.angle):.3f}",
+                   f"{obb.score:.3f}"] if obb is not None else [""] * 6)
+
+
+def detect_media(model: str, out: str, video: str | None = None, images: str | None = None, task: str | None = None,
+                 fps: float = 30.0, quiet: bool = False) -> dict[str, Any]:
+    """Run a detector over a video file or an image folder (tracking across frames); writes
+    ``out/detections.csv`` (frame, t_s, cx, cy, w, h, angle_deg, score; empty fields when none)
+    and ``out/annotated.mp4``. Returns counts and the median detector time. The video capture
+    and writer are released on every path, an error of the detector's included."""
+    if (video is None) == (images is None):
+        raise ConfigError("detect: give exactly one of --video FILE or --images DIR")
+    det = make_detector(model, task, track=True)
+    frames, fps, release = _media_frames(video, images, fps)
     od = Path(out)
-    od.mkdir(parents=True, exist_ok=True)
     writer = None
     n = found = 0
     secs = []
-    with open(od / "detections.csv", "w", newline="") as fh:
-        wr = csv.writer(fh)
-        wr.writerow(["frame", "t_s", "cx", "cy", "w", "h", "angle_deg", "score"])
-        for frame in frames:
-            if frame is None:
-                raise ConfigError(f"frame {n}: cannot read the image")
-            t0 = time.perf_counter()
-            try:
-                obb = det.detect(frame)
-            except ImageError as exc:
-                raise ConfigError(f"frame {n}: {exc}") from None
-            secs.append(time.perf_counter() - t0)
-            row = [n, f"{n / fps:.4f}"]
-            row += ([f"{obb.cx:.3f}", f"{obb.cy:.3f}", f"{obb.w:.3f}", f"{obb.h:.3f}", f"{np.rad2deg(obb.angle):.3f}",
-                     f"{obb.score:.3f}"] if obb is not None else [""] * 6)
-            wr.writerow(row)
-            found += obb is not None
-            if writer is None:
-                writer = cv2.VideoWriter(str(od / "annotated.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
-                                         (frame.shape[1], frame.shape[0]))
-            writer.write(draw_obb(frame.copy(), obb))
-            n += 1
-            if not quiet and n % 25 == 0:
-                sys.stderr.write(f"\rframes {n}, detected {found}")
-    if writer is not None:
-        writer.release()
+    try:
+        od.mkdir(parents=True, exist_ok=True)
+        with open(od / "detections.csv", "w", newline="") as fh:
+            wr = csv.writer(fh)
+            wr.writerow(["frame", "t_s", "cx", "cy", "w", "h", "angle_deg", "score"])
+            for frame in frames:
+                if frame is None:
+                    raise ConfigError(f"frame {n}: cannot read the image")
+                t0 = time.perf_counter()
+                try:
+                    obb = det.detect(frame)
+                except ImageError as exc:
+                    raise ConfigError(f"frame {n}: {exc}") from None
+                secs.append(time.perf_counter() - t0)
+                wr.writerow(_csv_row(n, fps, obb))
+                found += obb is not None
+                if writer is None:
+                    writer = cv2.VideoWriter(str(od / "annotated.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
+                                             (frame.shape[1], frame.shape[0]))
+                writer.write(draw_obb(frame.copy(), obb))
+                n += 1
+                if not quiet and n % 25 == 0:
+                    sys.stderr.write(f"\rframes {n}, detected {found}")
+    finally:
+        release()
+        if writer is not None:
+            writer.release()
     if not quiet:
         sys.stderr.write("\n")
     summary = {"frames": n, "detected": found, "median_ms": float(np.median(secs) * 1e3) if secs else None,

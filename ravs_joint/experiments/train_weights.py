@@ -14,7 +14,7 @@ import argparse
 import time
 
 from ..perception.training import TrainParams, progress_bar, save, train
-from ..sim.datasets import RenderedSource, TaskView
+from ..sim.datasets import RenderedSource, load_task
 from ..sim.textures import KINDS
 
 
@@ -32,7 +32,7 @@ def main(argv: list[str] | None = None) -> None:
                     help="show a table kind W times as often (e.g. mat=3: the cutting mat's grid lines)")
     ap.add_argument("--out", required=True)
     a = ap.parse_args(argv)
-    task = TaskView.load(a.task)
+    task = load_task(a.task)
     weights = {}
     for item in a.table_weight:
         kind, _, w = item.partition("=")
@@ -42,7 +42,8 @@ def main(argv: list[str] | None = None) -> None:
     src = RenderedSource(task, table_weights=weights or None)
     params = TrainParams(epochs=a.epochs, batch=a.batch, lr=a.lr, steps_per_epoch=max(1, a.steps // a.epochs),
                          seed=a.seed, threads=a.threads)
-    from ..perception.cnn import LocatorNet, RefinerNet, load_weights
+    from ..perception.nets import LocatorNet, RefinerNet
+    from ..perception.weights_io import load_weights
     previous = None
     if a.init:
         loc, ref, meta0 = load_weights(a.init)

@@ -8,12 +8,12 @@
    (long/short side) and its size against the previous detection's, and weighted by its distance
    to the previous detection (consistency), as for the learned detector.
 4. Sub-pixel box: around the chosen candidate, at full resolution, the colour distance (with
-   shadows — a pure dimming of the table — suppressed, :func:`object_distance`) is cut at half
-   the object's contrast, where an edge's coverage crosses 1/2, by linear interpolation between
-   neighbouring pixels (:func:`iso_crossings`, sub-pixel). The box flush with a hull edge and of
-   the task's aspect (:func:`aspect_box`) gives the angle; each side is then placed by a
-   quadratic fitted to the crossings within ``band`` px of the extreme (:func:`robust_extreme`),
-   not by one noisy extreme point (a horse's ear tip or hoof).
+   shadows — a pure dimming of the table — suppressed, :func:`.edges.object_distance`) is cut at
+   half the object's contrast, where an edge's coverage crosses 1/2, by linear interpolation
+   between neighbouring pixels (:func:`.edges.iso_crossings`, sub-pixel). The box flush with a
+   hull edge and of the task's aspect (:func:`aspect_box`) gives the angle; each side is then
+   placed by a quadratic fitted to the crossings within ``band`` px of the extreme
+   (:func:`.edges.robust_extreme`), not by one noisy extreme point (a horse's ear tip or hoof).
 5. Perspective fit: where the task has a shape model (its outline, :mod:`.shape`), the
    homography from the object's plane to the image is fitted to those edge points, starting from
    the box of 4., and the box is the homography's image of the object's box. A tilted camera
@@ -29,19 +29,20 @@ tell look-alikes of the same aspect apart: the baseline the learned detector is 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import cv2
 import numpy as np
 
-from ..config import check_keys, mapping, positive
+from ..config import Params, param, positive
+from .edges import iso_crossings, object_distance, robust_extreme
 from .image import ImageDetector
 from .obb import OBB
 from .shape import ShapeModel, box_of, fit_shape
 
 
 @dataclass(frozen=True)
-class ClassicalParams:
+class ClassicalParams(Params):
     """Attributes: ``aspect`` long/short side of the target; ``aspect_tol`` log-ratio tolerance;
     ``min_contrast`` grey-level floor of the segmentation threshold; ``min_area``, ``max_area``
     candidate area as a fraction of the image; ``gate`` consistency scale (previous long sides);
@@ -49,22 +50,18 @@ class ClassicalParams:
     side fits; ``fit_iters`` Gauss-Newton steps of the perspective fit; ``fit_rms`` px, the RMS
     edge residual above which the fit is not trusted (the box of the extremes is kept)."""
 
-    aspect: float = 2.4
-    aspect_tol: float = 0.25
-    min_contrast: float = 18.0
-    min_area: float = 0.002
-    max_area: float = 0.25
-    gate: float = 1.0
-    shadow_dev: float = 0.08
-    band: float = 1.0
-    fit_iters: float = 4
-    fit_rms: float = 1.5
+    SECTION = "detector.classical"
 
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], where: str = "detector.classical") -> "ClassicalParams":
-        check_keys(mapping(cfg, where), cls.__dataclass_fields__.keys(), where)
-        vals = {k: positive(cfg[k], f"{where}.{k}") for k in cls.__dataclass_fields__ if k in cfg}
-        return cls(**vals)
+    aspect: float = param(2.4, positive)
+    aspect_tol: float = param(0.25, positive)
+    min_contrast: float = param(18.0, positive)
+    min_area: float = param(0.002, positive)
+    max_area: float = param(0.25, positive)
+    gate: float = param(1.0, positive)
+    shadow_dev: float = param(0.08, positive)
+    band: float = param(1.0, positive)
+    fit_iters: float = param(4, positive)
+    fit_rms: float = param(1.5, positive)
 
 
 def _box_at(pts: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -99,57 +96,9 @@ def aspect_box(pts: np.ndarray, aspect: float) -> OBB:
     return OBB.make(cx, cy, float(w[k]), float(h[k]), float(t))
 
 
-def object_distance(roi: np.ndarray, bg: np.ndarray, shadow_dev: float) -> np.ndarray:
-    """Colour distance (H, W) float32 of ``roi`` to the background ``bg`` (both BGR uint8), max over
-    channels, with shadows suppressed: where a pixel is the background dimmed alike in every
-    channel (ratios in (0.55, 1), spread < ``shadow_dev``), only the unexplained part counts."""
-    dist = cv2.absdiff(roi, bg).max(axis=2).astype(np.float32)
-    if shadow_dev <= 0:
-        return dist
-    bgf = np.maximum(bg.astype(np.float32), 1.0)
-    r = roi.astype(np.float32) / bgf
-    rm = r.mean(axis=2)
-    dev = np.abs(r - rm[..., None]).max(axis=2)
-    shadow = (rm < 1.0) & (rm > 0.55) & (dev < shadow_dev)
-    return np.where(shadow, dev * bgf.max(axis=2), dist).astype(np.float32)
-
-
-def iso_crossings(d: np.ndarray, level: float, keep: np.ndarray) -> np.ndarray:
-    """Sub-pixel points (N, 2) (x, y px) where ``d`` (H, W) crosses ``level`` between 4-neighbours
-    (linear interpolation, as marching squares), for neighbour pairs touching ``keep`` (H, W) bool."""
-    out = []
-    for axis in (1, 0):
-        a = d[:, :-1] if axis == 1 else d[:-1, :]
-        b = d[:, 1:] if axis == 1 else d[1:, :]
-        k = (keep[:, :-1] | keep[:, 1:]) if axis == 1 else (keep[:-1, :] | keep[1:, :])
-        i, j = np.nonzero(((a - level) * (b - level) < 0) & k)
-        t = (level - a[i, j]) / (b[i, j] - a[i, j])
-        out.append(np.column_stack([j + t, i]) if axis == 1 else np.column_stack([j, i + t]))
-    return np.vstack(out)
-
-
-def robust_extreme(proj: np.ndarray, tang: np.ndarray, band: float) -> float:
-    """The largest value of ``proj`` (N,) over a boundary, from a quadratic in the tangential
-    coordinate ``tang`` (N,) fitted to the points within ``band`` of the maximum (a rounded tip:
-    its vertex; a flat side: its mean line), instead of the single most extreme point."""
-    mx = float(proj.max())
-    m = proj >= mx - band
-    if m.sum() < 5:
-        return mx
-    t, p = tang[m], proj[m]
-    t0 = float(t[np.argmax(p)])
-    A = np.column_stack([np.ones_like(t), t - t0, (t - t0) ** 2])
-    (a, c, b), *_ = np.linalg.lstsq(A, p, rcond=None)
-    if b < -1e-6:
-        tv = -c / (2 * b)
-        if t.min() - t0 <= tv <= t.max() - t0:
-            return float(min(a - c * c / (4 * b), mx + band))
-    return float(a + c * np.clip(0.0, t.min() - t0, t.max() - t0))
-
-
 def box_at_angle(pts: np.ndarray, angle: float, band: float) -> OBB:
     """The box of boundary points ``pts`` (N, 2) px with its long axis at ``angle`` (rad), each
-    side placed by :func:`robust_extreme`."""
+    side placed by :func:`.edges.robust_extreme`."""
     c, s = np.cos(angle), np.sin(angle)
     u = pts @ np.array([c, s])
     v = pts @ np.array([-s, c])
@@ -174,6 +123,12 @@ class ClassicalDetector(ImageDetector):
         super().__init__()
         self.params = params or ClassicalParams()
         self.shape = shape
+
+    def settings(self) -> dict[str, Any]:
+        """The effective ``detector.classical`` settings as plain values for run.json: the
+        :class:`ClassicalParams` (the aspect included) and ``shape``, the shape model's file, or
+        False when none is used (None: a model given in memory, read from no file)."""
+        return {**self.params.as_config(), "shape": False if self.shape is None else self.shape.file}
 
     def _detect(self, img: np.ndarray) -> OBB | None:
         H, W = img.shape[:2]

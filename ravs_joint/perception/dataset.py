@@ -1,4 +1,5 @@
-"""YOLO-OBB datasets on disk (DESIGN §7): ``DIR/images/NAME.png`` + ``DIR/labels/NAME.txt``.
+"""YOLO-OBB datasets on disk, what the detectors are trained and evaluated on:
+``DIR/images/NAME.png`` + ``DIR/labels/NAME.txt``.
 
 One ``class x1 y1 x2 y2 x3 y3 x4 y4`` line per object, corners normalised by the image size;
 flat (split 75/25 here, reproducibly) or with ``train/`` and ``val/`` below ``images/`` and

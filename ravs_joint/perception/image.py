@@ -1,4 +1,5 @@
-"""What a detector accepts as an image, checked once for every detector (DESIGN §7).
+"""What a detector accepts as an image, checked once for every detector (the detector API: BGR
+uint8 H×W×3 in, OBB or None out).
 
 A detector takes BGR ``uint8`` arrays ``(H, W, 3)``; a grey ``(H, W)`` or ``(H, W, 1)`` image is
 accepted and expanded. Anything else raises :class:`ImageError` with one line saying what was
@@ -44,9 +45,11 @@ def check_image(image: Any) -> np.ndarray | None:
 
 class ImageDetector:
     """What the image detectors share: the image check, the previous detection (consistency
-    and tracking) and the loop adapter. A subclass implements :meth:`_detect` on a checked image."""
+    and tracking) and the loop adapter. A subclass implements :meth:`_detect` on a checked image
+    and :meth:`settings`."""
 
     kind = "image"
+    needs_image = True      # the loop must render a frame for it
 
     def __init__(self) -> None:
         self._prev = None
@@ -67,8 +70,13 @@ class ImageDetector:
         return obb
 
     def detect_frame(self, frame: Any):
-        """Loop adapter: detect in ``frame.image``."""
-        return self.detect(frame.image)
+        """Loop adapter: detect in ``frame.image`` (BGR uint8 H×W×3); a frame without an image
+        (``image`` None) gives None and leaves the previous detection as it was."""
+        return None if frame.image is None else self.detect(frame.image)
+
+    def settings(self) -> dict[str, Any]:  # pragma: no cover - abstract
+        """The effective settings as plain (JSON-able) values, as run.json records them."""
+        raise NotImplementedError
 
     def _detect(self, img: np.ndarray):  # pragma: no cover - abstract
         raise NotImplementedError

@@ -1,4 +1,4 @@
-"""Oriented bounding box and the one angle convention of the project (DESIGN §3).
+"""Oriented bounding box and the one angle convention of the project.
 
 ``angle`` is the long axis (``w ≥ h``) measured from +u toward +v (image x right, y down), in
 radians, wrapped to ``[−π/2, π/2)``; the target orientation sits at 0.

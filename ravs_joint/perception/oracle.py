@@ -8,42 +8,48 @@ Noise is Gaussian, independent per detection, from a seeded generator (reproduci
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
+from typing import Any
 
 import numpy as np
 
-from ..config import check_keys, mapping, positive
+from ..config import Params, non_negative, param
 from ..errors import ConfigError
 from .obb import OBB
 
 
 @dataclass(frozen=True)
-class OracleParams:
+class OracleParams(Params):
     """Attributes: ``noise_px`` centre noise σ (px, per axis); ``noise_angle`` angle noise σ (rad);
-    ``dropout`` probability that a frame gives no detection."""
+    ``dropout`` probability that a frame gives no detection (below 1)."""
 
-    noise_px: float = 0.3
-    noise_angle: float = float(np.deg2rad(0.2))
-    dropout: float = 0.0
+    SECTION = "detector.oracle"
 
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], where: str = "detector.oracle") -> "OracleParams":
-        check_keys(mapping(cfg, where), cls.__dataclass_fields__.keys(), where)
-        drop = positive(cfg.get("dropout", 0.0), f"{where}.dropout", allow_zero=True)
-        if drop >= 1.0:
-            raise ConfigError(f"{where}.dropout: must be below 1, got {drop}")
-        return cls(positive(cfg.get("noise_px", cls.noise_px), f"{where}.noise_px", allow_zero=True),
-                   positive(cfg.get("noise_angle", cls.noise_angle), f"{where}.noise_angle", allow_zero=True), drop)
+    noise_px: float = param(0.3, non_negative)
+    noise_angle: float = param(float(np.deg2rad(0.2)), non_negative)
+    dropout: float = param(0.0, non_negative)
+
+    def __post_init__(self) -> None:
+        if self.dropout >= 1.0:
+            raise ConfigError(f"{self.SECTION}.dropout: must be below 1, got {self.dropout}")
 
 
 class OracleDetector:
     """Ground truth plus noise. ``detect_frame(frame)`` reads ``frame.truth`` (an :class:`OBB` or None)."""
 
     kind = "oracle"
+    needs_image = False     # it reads the frame's ground truth: the loop need not render for it
 
     def __init__(self, params: OracleParams | None = None, seed: int = 0) -> None:
         self.params = params or OracleParams()
         self._rng = np.random.default_rng(seed)
+
+    def reset(self) -> None:
+        """A new sequence: nothing to forget. The noise stream is kept, not reseeded (a no-op),
+        so the draws of a run do not depend on where its sequences start."""
+
+    def settings(self) -> dict[str, Any]:
+        """The effective ``detector.oracle`` settings as plain values for run.json (the seed is the run's)."""
+        return self.params.as_config()
 
     def detect_frame(self, frame: Any) -> OBB | None:
         truth = frame.truth

@@ -18,10 +18,12 @@ from __future__ import annotations
 from dataclasses import dataclass
 from pathlib import Path
 
+import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..errors import ConfigError
+from .edges import iso_crossings
 from .obb import OBB
 
 FORMAT = "ravs-joint-shape/1"
@@ -30,12 +32,14 @@ FORMAT = "ravs-joint-shape/1"
 @dataclass(frozen=True)
 class ShapeModel:
     """An outline: ``points`` (N, 2) and unit outward ``normals`` (N, 2), in half long sides,
-    origin at the box centre, x along the long side; ``aspect`` short / long of the box."""
+    origin at the box centre, x along the long side; ``aspect`` short / long of the box;
+    ``file`` the file it was read from (:meth:`load`), if any."""
 
     points: np.ndarray
     normals: np.ndarray
     aspect: float
     name: str = ""
+    file: str | None = None
 
     def __post_init__(self) -> None:
         p, n = np.asarray(self.points), np.asarray(self.normals)
@@ -50,9 +54,6 @@ class ShapeModel:
         """The outline of a coverage image ``alpha`` (H, W) in [0, 1] of the object alone, drawn
         with its box axis-aligned: ``origin`` (2,) px of the box centre, ``half_long`` px of half
         its long side. The outline is the coverage's 1/2 crossing (sub-pixel), ``n`` points of it."""
-        import cv2
-
-        from .classical import iso_crossings
         a = np.asarray(alpha, np.float32)
         pts = iso_crossings(a, 0.5, np.ones(a.shape, bool))
         g = cv2.GaussianBlur(a, (0, 0), 1.5)
@@ -83,7 +84,7 @@ class ShapeModel:
             with np.load(str(p), allow_pickle=False) as z:
                 if str(z["format"]) != FORMAT:
                     raise KeyError("format")
-                return cls(z["points"].astype(float), z["normals"].astype(float), float(z["aspect"]), str(z["name"]))
+                return cls(z["points"].astype(float), z["normals"].astype(float), float(z["aspect"]), str(z["name"]), str(p))
         except (OSError, ValueError, KeyError) as exc:
             raise ConfigError(f"shape model {path}: not a ravs-joint shape file ({FORMAT}): {exc}") from None
 

@@ -8,7 +8,10 @@ motion blur. No robot is needed: the camera pose is drawn directly.
 :class:`RenderedSource` feeds :func:`ravs_joint.perception.training.train` (locator inputs
 rendered at twice their size and area-resampled; refiner crops rendered directly through a
 view affine, or cut from a full image by the detector's own crop function for a share of them);
-:func:`export` writes a YOLO-OBB folder (DESIGN §7).
+:func:`export` writes a YOLO-OBB folder (:mod:`ravs_joint.perception.dataset`).
+
+Torch-free: the geometry and the augmentation come from :mod:`ravs_joint.perception.geometry` and
+:mod:`ravs_joint.perception.augment`, so exporting a dataset needs no network.
 """
 
 from __future__ import annotations
@@ -23,35 +26,27 @@ import pinocchio as pin
 
 from ..camera import Camera
 from ..config import load_named
-from ..perception.cnn import CROP, LOC_SIZE, crop_affine
+from ..errors import ConfigError
+from ..perception.augment import FolderSource, crop_target, locator_example, perturbed_guess, photometric
 from ..perception.dataset import write_label
+from ..perception.geometry import CROP, LOC_SIZE, crop_affine
 from ..perception.obb import OBB
-from ..perception.training import FolderSource, crop_target, locator_example, perturbed_guess, photometric
+from ..servo.task import TaskSpec
 from .clutter import layout
-from .objects import sprite
-from .render import Appearance, Renderer, scaled_camera
+from .render import Appearance, Renderer, scaled_camera, target_sprite
 from .scene import Scene
 
 
-@dataclass(frozen=True)
-class TaskView:
-    """What a view needs from a task: the target model, its size (m), symmetry period and the
-    working distance per camera name (m)."""
+def load_task(task: str | TaskSpec) -> TaskSpec:
+    """The task to render: a :class:`TaskSpec`, or a task name or YAML file read into one; its
+    ``name`` must be a drawn model.
 
-    name: str
-    size: tuple[float, float]
-    period: float
-    working_distance: dict
-
-    @classmethod
-    def load(cls, task: str) -> "TaskView":
-        cfg = load_named("tasks", task)
-        sprite(cfg.get("name", task))    # the model must exist
-        return cls(cfg.get("name", task), tuple(cfg["object_size"]), float(cfg.get("symmetry_period", np.pi)),
-                   dict(cfg.get("working_distance") or {"default": 0.3}))
-
-    def distance(self, camera: str) -> float:
-        return float(self.working_distance.get(camera, self.working_distance.get("default", 0.3)))
+    Raises:
+        ConfigError: an unknown task, a task file out of shape, or no drawn model of its name.
+    """
+    spec = TaskSpec.load(task)
+    target_sprite(spec.name)
+    return spec
 
 
 @dataclass
@@ -65,7 +60,7 @@ class View:
     truth: OBB
 
 
-def random_scene(task: TaskView, camera: Camera, rng: np.random.Generator, scene: str = "clutter",
+def random_scene(task: TaskSpec, camera: Camera, rng: np.random.Generator, scene: str = "clutter",
                  initial: str = "any", distance_spread: float = 0.12,
                  table_weights: Mapping[str, float] | None = None) -> tuple[Renderer, float]:
     """A random table scene for ``task`` seen by ``camera`` at a working distance drawn within
@@ -74,7 +69,7 @@ def random_scene(task: TaskView, camera: Camera, rng: np.random.Generator, scene
     Args:
         scene: ``normal`` or ``clutter`` (3-6 distractors, look-alikes first).
         initial: ``any`` (the target anywhere in view, any yaw) or ``large`` (within 70 mm and ±25°
-            of the aligned pose, DESIGN §6).
+            of the aligned pose: the paper's large initial errors).
         table_weights: relative weights of the table kinds (:meth:`Appearance.random`).
     """
     Z = task.distance(camera.name) * float(rng.uniform(1 - distance_spread, 1 + distance_spread))
@@ -86,7 +81,7 @@ def random_scene(task: TaskView, camera: Camera, rng: np.random.Generator, scene
     else:
         half = np.array([camera.width, camera.height]) / 2 / camera.fx * Z
         offset = (*(rng.uniform(-0.8, 0.8, 2) * half), rng.uniform(-np.pi / 2, np.pi / 2))
-    sc = Scene.place(home, camera, Z, ctr, 0.0, offset, task.size, task.period)
+    sc = Scene.place(home, camera, Z, ctr, 0.0, offset, task.object_size, task.symmetry_period)
     items = layout(sc, camera, home, task.name, rng, n=int(rng.integers(3, 7))) if scene == "clutter" else []
     return Renderer(sc, task.name, items, Appearance.random(rng, table_weights=table_weights), seed=int(rng.integers(1 << 30))), Z
 
@@ -134,7 +129,7 @@ class RenderedSource:
         table_weights: relative weights of the table kinds (default: all alike).
     """
 
-    task: TaskView
+    task: TaskSpec
     cameras: list[Camera] = field(default_factory=lambda: load_cameras(["d435", "aca2040"]))
     clutter_share: float = 0.75
     full_image_share: float = 0.3
@@ -204,14 +199,18 @@ class RenderedSource:
         return out[:n]
 
 
-def export(task: str, scene: str, n: int, out: str | Path, cameras: Sequence[str] = ("d435", "aca2040"), seed: int = 0,
+def export(task: str | TaskSpec, scene: str, n: int, out: str | Path, cameras: Sequence[str] = ("d435", "aca2040"), seed: int = 0,
            initial: str = "any", split: bool = False, progress=None) -> int:
-    """Write ``n`` rendered images of ``task`` and their YOLO-OBB labels under ``out`` (DESIGN §7).
+    """Write ``n`` rendered images of ``task`` (a :class:`TaskSpec`, a task name or a YAML file)
+    and their YOLO-OBB labels (:func:`ravs_joint.perception.dataset.write_label`) under ``out``.
 
     Images alternate between ``cameras``; with ``split``, 75 % go to ``train/`` and 25 % to ``val/``.
     Returns the number written.
+
+    Raises:
+        ConfigError: an unknown task or camera, a task file out of shape.
     """
-    tv = TaskView.load(task)
+    tv = load_task(task)
     cams = load_cameras(cameras)
     root = Path(out)
     rng = np.random.default_rng(seed)
@@ -224,7 +223,7 @@ def export(task: str, scene: str, n: int, out: str | Path, cameras: Sequence[str
             continue
         img = v.renderer.render(cam, v.pose, v.twist, rng)
         sub = ("train" if k % 4 != 3 else "val") if split else ""
-        name = f"{task}_{scene}_{cam.name}_{k:05d}"
+        name = f"{tv.name}_{scene}_{cam.name}_{k:05d}"
         (root / "images" / sub).mkdir(parents=True, exist_ok=True)
         (root / "labels" / sub).mkdir(parents=True, exist_ok=True)
         cv2.imwrite(str(root / "images" / sub / f"{name}.png"), img)

@@ -21,7 +21,8 @@ import numpy as np
 import pinocchio as pin
 
 from ..camera import Camera
-from .objects import sprite
+from ..errors import ConfigError
+from .objects import MODELS, TARGETS, Sprite, sprite
 from .scene import Scene
 from .textures import KINDS, TABLE_SIDE, table_texture
 
@@ -305,3 +306,14 @@ class Renderer:
         oy, ox = int(rng.integers(61)), int(rng.integers(67))
         pos, neg = bank[0][oy:oy + H, ox:ox + W], bank[1][oy:oy + H, ox:ox + W]
         return cv2.subtract(cv2.add(img, pos), neg)
+
+
+def target_sprite(task: str) -> Sprite:
+    """The drawn model of the task named ``task`` (a target, or any other drawn model).
+
+    Raises:
+        ConfigError: no drawn model of that name.
+    """
+    if task not in MODELS:
+        raise ConfigError(f"task '{task}': no drawn model of that name to render (known: {', '.join(TARGETS)})")
+    return sprite(task)
