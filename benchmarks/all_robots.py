@@ -7,21 +7,21 @@ Usage: python benchmarks/all_robots.py [--jobs 2]
 from __future__ import annotations
 
 import argparse
-import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
 from ravs_joint.config import available
+from ravs_joint.experiments.robots import urdf_robot_args
 from ravs_joint.sim.run import resolve_config, run_servo
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+#: The URDF-only 7-DoF arm of the tests (its files, read as data: nothing is imported from tests/).
+ARM7 = (Path(__file__).resolve().parents[1] / "tests" / "data", "arm7_rotcam")
 
 
 def one(job):
     name, planner, initial, index = job
     if name == "arm7 (--urdf)":
-        from conftest import arm7_args
-        cfg = resolve_config(planner=planner, initial=initial, index=index, **arm7_args())
+        cfg = resolve_config(planner=planner, initial=initial, index=index, **urdf_robot_args(*ARM7, ee_frame="flange"))
     else:
         cfg = resolve_config(robot=name, planner=planner, initial=initial, index=index)
     s, _ = run_servo(cfg)

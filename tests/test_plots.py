@@ -1,9 +1,13 @@
 """Figures of the bench reports: every function writes a readable PNG from real (short) runs, the
-joint-limit figure reports exactly the limit ratios of DESIGN §5, and missing groups are skipped."""
+joint-limit figure reports exactly the logged limit ratios (max over ticks of |commanded joint
+velocity, or its finite differences over T_R| / the joint's limit), missing groups are skipped,
+and importing the figures changes no matplotlib state."""
 
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import cv2
@@ -11,6 +15,7 @@ import numpy as np
 import pytest
 
 from ravs_joint.experiments import plots
+from ravs_joint.experiments.plots.common import fmt_ratio
 from ravs_joint.planning.limits import limit_ratios
 from ravs_joint.sim.run import resolve_config, run_servo
 
@@ -57,6 +62,17 @@ def assert_png(path: Path, min_w: int = 400, min_h: int = 300) -> None:
     h, w = img.shape[:2]
     assert min_w <= w <= 4000 and min_h <= h <= 4000, (path, w, h)
     assert img.std() > 5, "blank image"
+
+
+def test_import_leaves_matplotlib_alone(tmp_path):
+    """Importing the figures and drawing one neither imports pyplot nor switches the backend."""
+    code = ("import sys, matplotlib; matplotlib.use('svg'); "
+            "from ravs_joint.experiments import plots; "
+            f"plots.initial_errors({str(tmp_path)!r}); "
+            "assert matplotlib.get_backend() == 'svg', matplotlib.get_backend(); "
+            "assert 'matplotlib.pyplot' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True)
+    assert_png(tmp_path / "initial_errors.png")
 
 
 def test_initial_errors(tmp_path):
@@ -107,7 +123,6 @@ def test_joint_limit_ratios_match_limit_ratios(bench, tmp_path):
     assert set(dirs) == {"joint", "cartesian"}
     fig, maxima = plots.joint_limits_figure(root, dirs)
     titles = [ax.get_title() for ax in fig.axes]
-    plots.plt.close(fig)
     for planner, run_dir in dirs.items():
         traj = plots.load_trajectory(root, run_dir)
         ref = limit_ratios(traj["qd_cmd"], float(traj["T_R"]), traj["qd_max"], traj["qdd_max"], traj["qddd_max"])
@@ -116,10 +131,10 @@ def test_joint_limit_ratios_match_limit_ratios(bench, tmp_path):
             assert maxima[planner][key] == pytest.approx(getattr(ref, key), rel=1e-12)
             assert series["max"][key] == pytest.approx(getattr(ref, key), rel=1e-12)
             np.testing.assert_allclose(series["max_per_joint"][key], getattr(ref, f"{key}_per_joint"), rtol=1e-12)
-            assert any(t.startswith(planner) and plots._fmt_ratio(maxima[planner][key]) in t for t in titles)
+            assert any(t.startswith(planner) and fmt_ratio(maxima[planner][key]) in t for t in titles)
         logged = json.loads((root / run_dir / "run.json").read_text())["limit_ratios"]
         assert maxima[planner] == pytest.approx(logged, rel=1e-9)
-        # independent finite differences, DESIGN §5 (at rest before the first tick)
+        # independent finite differences of the commanded velocity over T_R (at rest before the first tick)
         qd = traj["qd_cmd"]
         a = np.diff(np.vstack([np.zeros((1, qd.shape[1])), qd]), axis=0) / traj["T_R"]
         j = np.diff(np.vstack([np.zeros((1, qd.shape[1])), a]), axis=0) / traj["T_R"]

@@ -1,9 +1,14 @@
 """``report.md`` of a bench: the paper's tables with its values beside ours, limits, plots.
 
-Definitions (DESIGN §6): MAE is the mean over a cell's runs of |final error|; t_r and t_φ are
-the means over the runs that reached 1 px and 1° (the count is shown when some did not); the
-limit ratios are the worst over the cell's runs (DESIGN §5: > 1 means a joint limit was broken);
-t_r / t_bound is the mean over the runs of t_r divided by the run's time-optimal bound.
+Definitions: a cell is one system, task, planner, initial set (small or large, 11 runs) and scene.
+MAE is the mean over a cell's runs of |final error|; t_r and t_φ are the means over the runs
+that reached 1 px and 1° (the count is shown when some did not). A run's limit ratio is the
+maximum over ticks and joints of |commanded joint velocity| (or of its first or second finite
+difference over T_R: acceleration, jerk) divided by that joint's limit, so > 1 + 1e-6 means a
+joint limit was broken; a cell shows the worst over its runs. t_r / t_bound is the mean over the
+runs of t_r divided by the run's jerk-limited time-optimal bound t_bound: the camera and detector
+latency plus the shortest rest-to-rest time over the initial distance within the Cartesian
+velocity, acceleration and jerk limits (t_bound_φ the same for the initial rotation).
 """
 
 from __future__ import annotations
@@ -50,7 +55,8 @@ def cell_stats(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
 
 
 def _ratio(v: float) -> str:
-    """A limit ratio, in bold when it breaks the limit (DESIGN §5: above 1 + 1e-6)."""
+    """A limit ratio, in bold when it breaks the limit (above 1 + 1e-6: a commanded joint velocity,
+    acceleration or jerk went over its limit)."""
     return f"**{v:.3g}**" if v > 1 + 1e-6 else f"{v:.3g}"
 
 
@@ -191,8 +197,9 @@ def paper_report(rows: Sequence[Mapping[str, Any]], header: Mapping[str, Any], p
     out += [f"- runs: {len(rows)}; converged: {sum(bool(r['converged']) for r in rows)}", "",
             "Cells give **ours (paper's)**. MAE over the cell's runs of |final error|; t_r, t_φ mean times to 1 px and "
             "1° (runs that reached it, when not all did); ratios are the worst over the cell's runs of the commanded "
-            "joint velocity, acceleration and jerk over their limits (DESIGN §5; > 1 breaks a limit); t_r / t_bound "
-            "against the jerk-limited time-optimal bound (DESIGN §6).", ""]
+            "joint velocity, acceleration and jerk over their limits (acceleration and jerk as finite differences of the "
+            "commanded velocity over T_R; > 1 breaks a limit); t_r / t_bound against the jerk-limited time-optimal "
+            "bound.", ""]
     for task in tasks:
         for pl in planners:
             out += [f"## {TASK_TITLES.get(task, task)}, planner `{pl}`", "", paper_table(rows, task, pl, systems), ""]
