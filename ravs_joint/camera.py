@@ -1,4 +1,4 @@
-"""Pinhole camera: intrinsics, projection, pixel <-> metric (DESIGN §3).
+"""Pinhole camera: intrinsics, projection, rays.
 
 Image pixels (u, v): u right, v down (OpenCV). Camera frame: OpenCV optical frame, x ∥ +u,
 y ∥ +v, z along the optical axis into the scene. No distortion (the D435 colour stream and a
@@ -45,7 +45,7 @@ class Camera:
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], where: str = "camera") -> "Camera":
-        """Build from a camera YAML mapping (DESIGN §7: width, height, fx, fy, cx, cy, fps)."""
+        """Build from a camera YAML mapping (width, height, fx, fy, cx, cy in px; fps in Hz)."""
         mapping(cfg, where)
         check_keys(cfg, _KEYS, where)
         missing = [k for k in ("width", "height", "fx", "fy", "cx", "cy", "fps") if k not in cfg]
@@ -84,7 +84,3 @@ class Camera:
     def contains(self, uv: np.ndarray, margin: float = 0.0) -> bool:
         """True if pixel ``uv`` (2,) lies inside the image, ``margin`` px from the border."""
         return bool(margin <= uv[0] <= self.width - margin and margin <= uv[1] <= self.height - margin)
-
-    def pixels_per_metre(self, depth: float) -> float:
-        """Mean of fx, fy divided by ``depth`` (m): px per m on a fronto-parallel plane."""
-        return 0.5 * (self.fx + self.fy) / depth

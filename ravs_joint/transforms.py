@@ -1,6 +1,6 @@
 """Small rigid-body helpers: poses from (x, y, z, roll, pitch, yaw) and angle wrapping.
 
-Conventions (DESIGN §3): metres and radians; roll, pitch, yaw about the fixed x, y, z axes,
+Conventions: metres and radians; roll, pitch, yaw about the fixed x, y, z axes,
 ``R = Rz(yaw) @ Ry(pitch) @ Rx(roll)`` (the URDF ``rpy`` convention).
 """
 
@@ -38,7 +38,7 @@ def wrap_angle(angle: np.ndarray | float, period: float = 2.0 * np.pi) -> np.nda
     """Wrap ``angle`` (rad) into ``[-period/2, period/2)``.
 
     ``period`` is the symmetry period of the quantity: ``2π`` for a plain angle, ``π`` for the
-    orientation of a box whose two ends look alike (DESIGN §3).
+    orientation of a box whose two ends look alike (period π).
     """
     half = 0.5 * period
     return (np.asarray(angle) + half) % period - half

@@ -10,8 +10,9 @@ import yaml
 
 from ravs_joint.cli import main
 from ravs_joint.errors import ConfigError
-from ravs_joint.experiments import bench
+from ravs_joint.experiments import bench, plots
 from ravs_joint.experiments.bench import COLUMNS, Job, load_bench_config, paper_jobs, read_results, run_jobs, write_results
+from ravs_joint.experiments.plots import report_figures
 from ravs_joint.experiments.report import cell_stats, paper_report, reproduction_check
 
 
@@ -25,7 +26,7 @@ def tiny_config(tmp_path: Path) -> Path:
     return p
 
 
-def test_paper_grid_is_the_protocol_of_design_6():
+def test_paper_grid_is_the_papers_protocol():
     cfg = load_bench_config("paper")
     assert paper_jobs(cfg) == paper_jobs(cfg, ["joint", "cartesian"])     # the default planners
     jobs = paper_jobs(cfg, ["joint", "cartesian", "ibvs"])
@@ -53,7 +54,7 @@ def test_run_jobs_resumes_and_results_are_reproducible(tmp_path, monkeypatch):
     csv_a = write_results(rows, tmp_path / "a" / "results.csv")
     assert csv_a.read_text().splitlines()[0].split(",") == list(COLUMNS)
     back = read_results(csv_a)
-    assert back[0]["converged"] in (True, False) and isinstance(back[0]["ratio_j"], float) and back[0]["index"] == 8
+    assert back[0]["converged"] is rows[0]["converged"] and back[0]["ratio_j"] == rows[0]["ratio_j"] and back[0]["index"] == 8
 
     # resumed: nothing runs again
     calls = []
@@ -108,3 +109,22 @@ def test_cli_bench_paper_and_transfer(tmp_path):
     assert "so101" in (out_t / "report.md").read_text()
     assert main(["bench", "paper", "--planners", "warp", "--out", str(tmp_path / "x")]) == 2
     assert main(["bench", "paper", "--indices", "12", "--out", str(tmp_path / "x")]) == 2
+
+
+def test_a_failing_figure_fails_the_report(tmp_path, monkeypatch):
+    """A figure that raises is not skipped: all_plots raises a FigureError naming it, no report.md
+    is written without it, and ``bench paper`` exits non-zero."""
+    def broken(*args, **kwargs):
+        raise RuntimeError("renderer exploded")
+
+    monkeypatch.setattr(report_figures, "initial_errors", broken)
+    with pytest.raises(plots.FigureError, match="'initial_errors'.*renderer exploded") as info:
+        plots.all_plots([], tmp_path, tmp_path / "plots")
+    assert isinstance(info.value.__cause__, RuntimeError)
+    monkeypatch.setattr(bench, "run_jobs", lambda *args, **kwargs: [])  # the report step alone, on no runs
+    out = tmp_path / "paper"
+    with pytest.raises(plots.FigureError, match="initial_errors"):
+        bench.bench_paper(out, config=str(tiny_config(tmp_path)))
+    assert not (out / "report.md").exists()
+    assert main(["bench", "paper", "--config", str(tiny_config(tmp_path)), "--quiet", "--out", str(out)]) == 1
+    assert not (out / "report.md").exists()

@@ -1,4 +1,4 @@
-"""The command line: contracts of DESIGN §7 (exit status, one-line errors, output files)."""
+"""The command line: its contracts (exit status, one-line errors, output files)."""
 
 from __future__ import annotations
 
@@ -137,7 +137,7 @@ def test_demo_prints_both_planners_side_by_side(tmp_path, capsys):
         assert doc["planner"]["name"] == planner and doc["converged"]
         assert set(doc["twist_limit_ratios"]) == {"v", "a", "j", "w", "alpha", "zeta"}
     cart = json.loads((tmp_path / "demo" / "cartesian" / "run.json").read_text())
-    assert cart["twist_limit_ratios"]["j"] > 20, "DESIGN §5: the paper's planner breaks its own jerk limit, shown"
+    assert cart["twist_limit_ratios"]["j"] > 20, "the paper's planner breaks its own jerk limit: shown, not hidden"
 
 
 def test_check_robot_reports(capsys):

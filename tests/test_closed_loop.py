@@ -12,7 +12,8 @@ import pytest
 from ravs_joint.camera import Camera
 from ravs_joint.planning import RATIO_TOLERANCE, limit_ratios
 from ravs_joint.robot import RobotModel
-from ravs_joint.sim.run import working_distance, resolve_config, run_servo
+from ravs_joint.servo.task import TaskSpec
+from ravs_joint.sim.run import resolve_config, run_servo
 
 from conftest import ROBOTS, arm7_args, robot
 
@@ -44,7 +45,7 @@ def camera_moved_by_initial_error(cfg, out):
     end = r.camera_pose(r.q_from_angles(z["q"][-1]))
     xi = np.array(cfg["task"]["target_px"] or [cam.width / 2, cam.height / 2], float)
     n = home.rotation[:, 2]
-    wd = working_distance(cfg["task"], cam.name)
+    wd = TaskSpec.from_config(cfg["task"]).distance(cam.name)
 
     def hit(pose):
         ray = pose.rotation @ cam.ray(xi)
@@ -125,7 +126,7 @@ def test_cartesian_planner_is_the_paper_and_breaks_its_jerk_limit(tmp_path):
     s, out, _ = run(tmp_path, robot="ur5e", planner="cartesian", initial="large", index=3, duration=6.0)
     assert s["converged"]
     r, _ = ratios_from_npz(out / "trajectory.npz")
-    assert r.jerk > 5.0, "the paper's boundary conditions break the jerk limit (DESIGN §5): shown, not hidden"
+    assert r.jerk > 5.0, "the paper's boundary conditions break the jerk limit: shown, not hidden"
 
 
 def test_same_seed_same_run_and_detection_loss_is_survived(tmp_path):

@@ -13,10 +13,10 @@ from ravs_joint.cli import main
 from ravs_joint.errors import ConfigError
 from ravs_joint.perception.obb import OBB
 from ravs_joint.planning import PLANNERS
-from ravs_joint.planning.base import IBVSParams
+from ravs_joint.planning.base import IBVSParams, ReplanInput
 from ravs_joint.planning.ibvs import (adaptive_gain, corner_features, ibvs_twist, normalized_points, obb_corners,
                                       point_interaction, saturate)
-from ravs_joint.sim.run import build, resolve_config, run_servo
+from ravs_joint.sim.run import build_run, resolve_config, run_servo
 
 FX, FY, CX, CY = 615.0, 612.0, 320.0, 240.0
 Z = 0.25
@@ -48,7 +48,7 @@ def test_point_interaction_matches_finite_differences(P, axis):
 
 
 def test_point_interaction_signs_of_design():
-    """DESIGN §3: u̇ = −f_x v_x / Z, and a box rotates as φ̇ = −ω_z."""
+    """The signs: u̇ = −f_x v_x / Z, and a box rotates as φ̇ = −ω_z."""
     L = point_interaction(0.1, 0.0, Z)
     assert L[0, 0] * FX == pytest.approx(-FX / Z)
     assert L[1, 1] == pytest.approx(-1.0 / Z)
@@ -111,29 +111,30 @@ def test_saturation_at_the_cartesian_limits():
 
 def test_planner_registered_and_lost_detection_commands_rest():
     assert "ibvs" in PLANNERS
-    built = build(resolve_config(robot="ur5e", camera="d435", task="dsub", planner="ibvs", initial="large", duration=1.0))
-    planner = built.spec.planner
+    built = build_run(resolve_config(robot="ur5e", camera="d435", task="dsub", planner="ibvs", initial="large", duration=1.0))
+    planner = built.core.planner
     assert planner.name == "ibvs"
     q = built.robot.home_q.copy()
     planner.start(q)
     cam = built.spec.camera
-    planner.replan(0.0, q, np.zeros(2), 0.0, detection=OBB(cam.cx + 80, cam.cy, 100.0, 40.0, 0.3))
+    qd = np.zeros(built.robot.nv)
+    planner.replan(ReplanInput(0.0, q, qd, np.zeros(2), 0.0, OBB(cam.cx + 80, cam.cy, 100.0, 40.0, 0.3)))
     assert np.linalg.norm(planner.command(0.0, q)) > 0
-    planner.replan(0.02, q, np.zeros(2), 0.0, detection=None)
+    planner.replan(ReplanInput(0.02, q, qd, np.zeros(2), 0.0, None))
     np.testing.assert_allclose(planner.command(0.02, q), 0.0, atol=1e-12)   # at the start pose the hold is zero too
 
 
 def test_ibvs_config_keys():
     cfg = resolve_config(robot="ur5e", planner="ibvs", duration=0.5, overrides=["planner.ibvs.lambda_0=2.5"])
-    assert build(cfg).spec.planner.gains == IBVSParams(2.5, 0.4, 30.0)
+    assert build_run(cfg).core.planner.gains == IBVSParams(2.5, 0.4, 30.0)
     cfg["planner"]["ibvs"]["lambda_zero"] = 3.0
     with pytest.raises(ConfigError, match=r"planner\.ibvs: unknown key\(s\) lambda_zero"):
-        build(cfg)
+        build_run(cfg)
     cfg = resolve_config(robot="ur5e", planner="ibvs", overrides=["planner.ibvs.lambda_inf=5"])
     with pytest.raises(ConfigError, match=r"planner\.ibvs\.lambda_inf"):
-        build(cfg)
+        build_run(cfg)
     with pytest.raises(ConfigError, match=r"planner\.ibvs\.slope_0"):
-        build(resolve_config(robot="ur5e", planner="ibvs", overrides=["planner.ibvs.slope_0=-1"]))
+        build_run(resolve_config(robot="ur5e", planner="ibvs", overrides=["planner.ibvs.slope_0=-1"]))
 
 
 @pytest.mark.parametrize("initial, index", [("small", 0), ("large", 7), ("large", 3)])

@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 
 from ravs_joint.planning import RATIO_TOLERANCE
-from ravs_joint.sim.run import build, resolve_config, summarize
-from ravs_joint.sim.loop import simulate
+from ravs_joint.sim.metrics import summarize
+from ravs_joint.sim.run import build_run, resolve_config, simulate_built
 
 from conftest import robot
 
@@ -16,10 +16,10 @@ LIMIT = 1.0 + RATIO_TOLERANCE
 def run(detector: str, scene: str, duration: float = 8.0, index: int = 1, task: str = "dsub", patch=None, **kw):
     cfg = resolve_config(robot="ur5e", camera="d435", task=task, scene=scene, initial="small", index=index,
                          detector=detector, duration=duration, **kw)
-    built = build(cfg, robot("ur5e"))
+    built = build_run(cfg, robot("ur5e"))
     if patch is not None:
-        patch(built.spec)
-    res = simulate(built.spec)
+        patch(built.world)
+    res = simulate_built(built)
     return summarize(built, res), res
 
 
@@ -41,8 +41,8 @@ def test_classical_servos_on_the_normal_scene():
 def test_black_saturated_and_broken_frames_do_not_break_the_loop():
     """Every fifth frame black, every seventh saturated: the detector says None, the servo holds
     (DETECTION_LOST) and still converges within the limits."""
-    def patch(spec):
-        render = spec.renderer.render
+    def patch(world):
+        render = world.renderer.render
         count = {"n": 0}
 
         def faulty(camera, pose, twist=None, **kw):
@@ -53,7 +53,7 @@ def test_black_saturated_and_broken_frames_do_not_break_the_loop():
             if count["n"] % 7 == 0:
                 return np.full_like(img, 255)
             return img
-        spec.renderer.render = faulty
+        world.renderer.render = faulty
     s, _ = run("cnn", "clutter", duration=8.0, patch=patch)
     assert s["event_counts"].get("DETECTION_LOST", 0) > 10
     assert s["converged"], s["final_error"]

@@ -1,25 +1,29 @@
 """Property tests of the limit guard and the joint planner: whatever the targets, no limit breaks.
 
-Limits are measured as DESIGN §5 says, on the commanded signal: finite differences of the
+Limits are measured as a robot controller sees them, on the commanded signal: finite differences of the
 velocities sent every T_R, and the commanded positions.
 """
 
 from __future__ import annotations
 
 import copy
-import math
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from ravs_joint.planning import RATIO_TOLERANCE, Status, limit_ratios, make_planner
-from ravs_joint.planning.guard import LimitGuard, RestSegment
+from ravs_joint.camera import Camera
+from ravs_joint.core import ImageTarget, LoopTiming, ServoCore, run_loop
+from ravs_joint.perception.obb import OBB
+from ravs_joint.planning import (RATIO_TOLERANCE, PlannerSpec, ReplanInput, ServoFrontEnd, ServoParams, Status,
+                                 limit_ratios, make_planner)
+from ravs_joint.planning.guard import LimitGuard
+from ravs_joint.planning.segments import RestSegment
 from ravs_joint.robot import JointLimits
 from ravs_joint.servo.mapping import CartesianLimits
 
-from conftest import ROBOTS, robot
+from conftest import ROBOTS, IntegratingArm, ScriptedFrames, TruthDetector, drive_guard, robot
 
 LIMIT = 1.0 + RATIO_TOLERANCE
 
@@ -82,27 +86,29 @@ def guard_case(draw):
 @given(case=guard_case())
 def test_guard_never_breaks_a_limit(case):
     lim, T_R, T_D, start, targets, margin = case
-    guard = LimitGuard(lim, T_R, T_D, position_margin=margin)
-    seg, t0, angles = RestSegment(lim.n), 0.0, start.copy()
-    n_ticks = int(math.ceil(len(targets) * T_D / T_R))
-    qd_hist, q_hist = np.zeros((n_ticks, lim.n)), np.zeros((n_ticks, lim.n))
-    frame = 0
-    for k in range(n_ticks):
-        t = k * T_R
-        while frame < len(targets) and frame * T_D <= t + 1e-12:
-            res = guard.plan(angles, seg, t - t0, targets[frame])
-            if Status.PLAN_FAILED not in res.statuses:
-                seg, t0 = res.segment, t
-            frame += 1
-        qd = seg.velocity(t - t0)
-        qd_hist[k], q_hist[k] = qd, angles
-        angles = angles + qd * T_R
-    _check(qd_hist, q_hist, lim, T_R)
+    qd, q, _ = drive_guard(LimitGuard(lim, T_R, T_D, position_margin=margin), start, targets, T_R, T_D)
+    _check(qd, q, lim, T_R)
+
+
+def _boxes(draw, camera: Camera, n: int) -> list:
+    """Detections as the core gets them: boxes anywhere in the image at any angle, with jumps,
+    sign flips, long runs of the same box, tiny moves and lost frames (None)."""
+    out = []
+    for d in _sequence(draw, n, 3, 1.0):
+        if draw(st.integers(0, 19)) == 0:
+            out.append(None)
+            continue
+        d = np.clip(d, -1.0, 1.0)
+        out.append(OBB.make(camera.cx + 0.45 * camera.width * d[0], camera.cy + 0.45 * camera.height * d[1], 60.0, 25.0,
+                            0.5 * np.pi * d[2]))
+    return out
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
 def test_joint_planner_never_breaks_a_limit_on_random_robots_and_detections(data):
+    """The servo core with the joint planner, driven by random detection sequences on random
+    robots with random (often very low) limits: the commanded signal stays within every limit."""
     base = robot(data.draw(st.sampled_from(ROBOTS), label="robot"))
     r = copy.copy(base)
     n = r.nv
@@ -112,26 +118,16 @@ def test_joint_planner_never_breaks_a_limit_on_random_robots_and_detections(data
     s = data.draw(st.sampled_from([0.1, 1.0, 20.0]), label="cartesian scale")
     cart = CartesianLimits(0.05 * s, 0.5 * s, 10 * s, 0.5 * s, 3 * s, 30 * s)
     T_R = 0.002
-    T_D = 1.0 / data.draw(st.sampled_from([30.0, 60.0]))
-    planner = make_planner("joint", r, cart, T_R, T_D, {"name": "joint"})
-    dets = _sequence(data.draw, data.draw(st.integers(30, 120)), 3, 1.0)
-    q = r.home_q.copy()
-    angles = r.home_angles.copy()
-    planner.start(q)
-    n_ticks = int(math.ceil(len(dets) * T_D / T_R))
-    qd_hist, q_hist = np.zeros((n_ticks, n)), np.zeros((n_ticks, n))
-    frame = 0
-    for k in range(n_ticks):
-        t = k * T_R
-        while frame < len(dets) and frame * T_D <= t + 1e-12:
-            d = np.clip(dets[frame], -1, 1)
-            planner.replan(t, q, d[:2] / max(1.0, np.hypot(*d[:2])), float(d[2]))
-            frame += 1
-        qd = planner.command(t, q)
-        qd_hist[k], q_hist[k] = qd, angles
-        q = r.integrate(q, qd * T_R)
-        angles = angles + qd * T_R
-    _check(qd_hist, q_hist, r.limits, T_R)
+    camera = Camera(640, 480, 615.0, 615.0, 320.0, 240.0, data.draw(st.sampled_from([30.0, 60.0])))
+    boxes = _boxes(data.draw, camera, data.draw(st.integers(30, 120)))
+    core = ServoCore(make_planner(PlannerSpec(), r, cart, T_R, camera.T_D), ServoFrontEnd(ServoParams()),
+                     ImageTarget((camera.cx, camera.cy)))
+    arm = IntegratingArm(r, T_R)
+    angles = []
+    out = run_loop(core, arm, ScriptedFrames(camera, boxes), TruthDetector(), LoopTiming(len(boxes) * camera.T_D),
+                   on_tick=lambda state, qd: angles.append(arm.angles.copy()))
+    assert core.replans == len(boxes)
+    _check(out.qd_cmd, np.array(angles), r.limits, T_R)
 
 
 def test_arm_brakes_before_a_position_limit():
@@ -143,28 +139,15 @@ def test_arm_brakes_before_a_position_limit():
     hi[0] = r.home_angles[0] + 0.05                                   # shoulder_pan limit 0.05 rad away
     r.limits = JointLimits(lim.names, lim.velocity, lim.acceleration, lim.jerk, lo, hi, lim.continuous)
     T_R, T_D = 0.002, 1 / 60
-    guard = LimitGuard(r.limits, T_R, T_D, position_margin=0.01)
     target = np.zeros(6)
     target[0] = 2.0                                                   # rad/s toward the limit
-    seg, t0, angles = RestSegment(6), 0.0, r.home_angles.copy()
-    seen = set()
-    qd_hist, q_hist = [], []
-    frame = 0
-    for k in range(int(3.0 / T_R)):
-        t = k * T_R
-        while frame * T_D <= t + 1e-12:
-            res = guard.plan(angles, seg, t - t0, target)
-            seg, t0 = res.segment, t
-            seen |= res.statuses
-            frame += 1
-        qd = seg.velocity(t - t0)
-        qd_hist.append(qd)
-        q_hist.append(angles)
-        angles = angles + qd * T_R
-    _check(np.array(qd_hist), np.array(q_hist), r.limits, T_R)
+    qd, q, seen = drive_guard(LimitGuard(r.limits, T_R, T_D, position_margin=0.01), r.home_angles, [target], T_R, T_D,
+                              seconds=3.0)
+    _check(qd, q, r.limits, T_R)
+    final = q[-1] + qd[-1] * T_R
     assert Status.JOINT_LIMIT in seen
-    assert hi[0] - 0.03 < angles[0] <= hi[0] - 0.01 + 1e-6             # it got close, kept the margin
-    assert abs(qd_hist[-1][0]) < 1e-9                                 # and stopped
+    assert hi[0] - 0.03 < final[0] <= hi[0] - 0.01 + 1e-6             # it got close, kept the margin
+    assert abs(qd[-1][0]) < 1e-9                                      # and stopped
 
 
 def test_quintic_is_used_when_it_fits_and_ruckig_replaces_it_when_not():
@@ -182,7 +165,7 @@ def test_quintic_is_used_when_it_fits_and_ruckig_replaces_it_when_not():
 
 def test_near_a_singularity_the_joint_planner_damps_and_slows():
     r = robot("ur5e")
-    planner = make_planner("joint", r, CartesianLimits(0.05, 0.5, 10, 0.5, 3, 30), 0.002, 1 / 60, {"name": "joint"})
+    planner = make_planner(PlannerSpec(), r, CartesianLimits(0.05, 0.5, 10, 0.5, 3, 30), 0.002, 1 / 60)
     q = r.home_q.copy()
     planner.start(q)
     regular, st_regular, _ = planner.joint_targets(q, np.array([1.0, 0.0]), 0.0)
@@ -192,8 +175,8 @@ def test_near_a_singularity_the_joint_planner_damps_and_slows():
     assert Status.SINGULARITY not in st_regular and Status.SINGULARITY in statuses
     assert np.all(np.isfinite(target)) and np.max(np.abs(target)) < 3.0
     assert "sigma_min" in details[Status.SINGULARITY]
-    res_statuses, _ = planner.replan(0.0, q_sing, np.array([1.0, 0.0]), 0.0)
-    assert Status.SINGULARITY in res_statuses
+    res = planner.replan(ReplanInput(0.0, q_sing, np.zeros(6), np.array([1.0, 0.0]), 0.0))
+    assert Status.SINGULARITY in res.statuses
 
 
 def test_a_joint_inside_its_margin_may_leave_it_but_not_go_deeper():

@@ -2,8 +2,8 @@
 
 A grid is a list of :class:`Job` s, one closed-loop run each. Every run keeps its folder
 ``DIR/runs/<system>/<task>/<scene>/<initial>_<index>/<planner>/`` with ``run.json`` and
-``trajectory.npz`` (DESIGN §7). A run whose ``run.json`` is there, with the same resolved
-configuration, is not run again, so an interrupted bench continues where it stopped. The runs
+``trajectory.npz``. A run whose ``run.json`` is there, asked for with the same configuration
+(its ``config_digest``), is not run again, so an interrupted bench continues where it stopped. The runs
 are written to a ``.part`` folder first and renamed when complete.
 
 ``DIR/results.csv`` has one row per run (:data:`COLUMNS`), in the grid's order, with no wall-clock
@@ -23,8 +23,9 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from ..config import available, load_named
+from ..sim.spec import config_digest
 from ..errors import ConfigError
-from .initial import RUNS_PER_SET, SETS
+from ..initial import RUNS_PER_SET, SETS
 
 COLUMNS = ("system", "robot", "camera", "task", "scene", "initial", "index", "planner", "detector",
            "dx_mm", "dy_mm", "dphi_deg", "px", "t_r", "t_phi", "converged", "ratio_v", "ratio_a", "ratio_j",
@@ -86,7 +87,7 @@ def _set_strings(values: Mapping[str, Any] | None) -> tuple[str, ...]:
 
 def check_planners(planners: Sequence[str]) -> list[str]:
     """``planners`` checked against the known ones (ConfigError naming the unknown)."""
-    from ..planning.base import PLANNERS
+    from ..planning import PLANNERS
     bad = [p for p in planners if p not in PLANNERS]
     if bad or not planners:
         raise ConfigError(f"--planners: unknown planner {', '.join(bad) or '(none given)'} (known: {', '.join(PLANNERS)})")
@@ -96,7 +97,7 @@ def check_planners(planners: Sequence[str]) -> list[str]:
 def paper_jobs(cfg: Mapping[str, Any], planners: Sequence[str] | None = None, quick: bool = False,
                overrides: Sequence[str] = (), seed: int | None = None, indices: Sequence[int] | None = None,
                duration: float | None = None) -> list[Job]:
-    """The paper's grid (DESIGN §6): systems × tasks × scenes × initial sets × runs, per planner.
+    """The paper's grid (its §IV): systems × tasks × scenes × initial sets × runs, per planner.
 
     Args:
         cfg: a bench configuration (:func:`load_bench_config`).
@@ -136,11 +137,6 @@ def transfer_jobs(robots: Sequence[str] | None = None, planners: Sequence[str] =
 
 
 # ----------------------------------------------------------------------------- running
-def _normalised(cfg: Mapping[str, Any]) -> Any:
-    from ..sim.run import _json_default
-    return json.loads(json.dumps(cfg, default=_json_default))
-
-
 def row_from_run(job: Job, doc: Mapping[str, Any]) -> dict[str, Any]:
     """The results.csv row of a run from its ``run.json`` document."""
     fe, lr, ini = doc["final_error"], doc["limit_ratios"], doc["initial"]
@@ -162,8 +158,7 @@ def finished(job: Job, root: Path, cfg: Mapping[str, Any] | None = None) -> dict
         doc = json.loads(p.read_text())
     except (OSError, json.JSONDecodeError):
         return None
-    cfg = _normalised(cfg if cfg is not None else job.config())
-    if any(doc.get(k) != v for k, v in cfg.items()):
+    if doc.get("config_digest") != config_digest(cfg if cfg is not None else job.config()):
         return None
     return doc
 

@@ -1,9 +1,13 @@
-"""Planners: the paper's Cartesian one, this project's joint one, the limit guard, differential kinematics."""
+"""Planners: the paper's Cartesian one, this project's joint one, the IBVS baseline, the limit
+guard, differential kinematics, status codes."""
 
-from .base import PLANNERS, DiffIKParams, GuardParams, Planner, cartesian_limits_from_config, make_planner
+from .base import (DiffIKParams, GuardParams, IBVSParams, Planner, PlannerSpec, ReplanInput, ReplanResult,
+                   cartesian_limits_from_config)
+from .factory import PLANNERS, ImageGoal, make_planner
 from .frontend import ServoFrontEnd, ServoParams
 from .limits import RATIO_TOLERANCE, LimitRatios, limit_ratios
 from .status import EventLog, Status
 
-__all__ = ["PLANNERS", "DiffIKParams", "GuardParams", "Planner", "cartesian_limits_from_config", "make_planner",
-           "ServoFrontEnd", "ServoParams", "RATIO_TOLERANCE", "LimitRatios", "limit_ratios", "EventLog", "Status"]
+__all__ = ["PLANNERS", "DiffIKParams", "GuardParams", "IBVSParams", "ImageGoal", "Planner", "PlannerSpec",
+           "ReplanInput", "ReplanResult", "cartesian_limits_from_config", "make_planner", "ServoFrontEnd",
+           "ServoParams", "RATIO_TOLERANCE", "LimitRatios", "limit_ratios", "EventLog", "Status"]

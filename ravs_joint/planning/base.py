@@ -1,26 +1,34 @@
-"""What every planner shares: its configuration, the Planner protocol, the factory.
+"""What every planner shares: its parameters, its input and output, the Planner protocol.
 
-A planner is driven by the closed loop on the robot's T_R clock: ``start(q)`` once, then
-``replan(t, q, r_nf, φ_nf, detection=obb)`` at the first tick after each detection lands, and
-``command(t, q)`` at every tick, which returns the joint velocities (nv,) to send (rad/s).
+A planner is driven by the servo core on the robot's T_R clock: ``start(q)`` once, then
+``replan(ReplanInput)`` at the first tick after each detection lands, and ``command(t, q)`` at
+every tick, which returns the joint velocities (nv,) to send (rad/s). The factory that builds a
+planner by name is :mod:`.factory`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any, Mapping, Protocol
 
 import numpy as np
 
-from ..config import check_keys, integer, mapping, numbers, positive
+from ..config import Params, at_least, check_keys, non_negative, param, positive, tuple_of
 from ..errors import ConfigError
 from ..servo.mapping import CartesianLimits
 from .status import Status
 
 
+def _weights(value: Any, where: str) -> tuple[float, ...]:
+    w = tuple_of(6)(value, where)
+    if min(w) < 0 or max(w) <= 0:
+        raise ConfigError(f"{where}: expected 6 non-negative numbers, not all zero, got {list(value)!r}")
+    return w
+
+
 @dataclass(frozen=True)
-class DiffIKParams:
-    """Differential kinematics (planning.diffik).
+class DiffIKParams(Params):
+    """Differential kinematics (planning.diffik), section ``planner.diffik``.
 
     Attributes:
         epsilon: σ_min of the camera Jacobian below which damping and slow-down start.
@@ -31,48 +39,32 @@ class DiffIKParams:
         weights: twist-row weights [v_x, v_y, v_z, ω_x, ω_y, ω_z] for the least squares.
     """
 
-    epsilon: float = 0.02
-    lambda_max: float = 0.02
-    hold_gain_height: float = 2.0
-    hold_gain_tilt: float = 2.0
-    null_speed: float = 0.05
-    weights: tuple[float, ...] = (1.0, 1.0, 1.0, 1.0, 1.0, 1.0)
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], where: str = "planner.diffik") -> "DiffIKParams":
-        check_keys(mapping(cfg, where), cls.__dataclass_fields__.keys(), where)
-        w = tuple(numbers(cfg.get("weights", list(cls.weights)), f"{where}.weights", 6))
-        if min(w) < 0 or max(w) <= 0:
-            raise ConfigError(f"{where}.weights: expected 6 non-negative numbers, not all zero, got {cfg.get('weights')!r}")
-        return cls(positive(cfg.get("epsilon", cls.epsilon), f"{where}.epsilon"),
-                   positive(cfg.get("lambda_max", cls.lambda_max), f"{where}.lambda_max", allow_zero=True),
-                   positive(cfg.get("hold_gain_height", cls.hold_gain_height), f"{where}.hold_gain_height", allow_zero=True),
-                   positive(cfg.get("hold_gain_tilt", cls.hold_gain_tilt), f"{where}.hold_gain_tilt", allow_zero=True),
-                   positive(cfg.get("null_speed", cls.null_speed), f"{where}.null_speed", allow_zero=True), w)
+    SECTION = "planner.diffik"
+    epsilon: float = param(0.02, positive)
+    lambda_max: float = param(0.02, non_negative)
+    hold_gain_height: float = param(2.0, non_negative)
+    hold_gain_tilt: float = param(2.0, non_negative)
+    null_speed: float = param(0.05, non_negative)
+    weights: tuple[float, ...] = param((1.0, 1.0, 1.0, 1.0, 1.0, 1.0), _weights)
 
 
 @dataclass(frozen=True)
-class GuardParams:
-    """Joint planner's limit guard (planning.guard).
+class GuardParams(Params):
+    """Joint planner's limit guard (planning.guard), section ``planner.guard``.
 
     Attributes:
         position_margin: distance kept from every position limit (rad).
         extra_ticks: ticks past ceil(T_D/T_R) for which a stop must stay possible.
     """
 
-    position_margin: float = 0.02
-    extra_ticks: int = 2
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], where: str = "planner.guard") -> "GuardParams":
-        check_keys(mapping(cfg, where), cls.__dataclass_fields__.keys(), where)
-        extra = integer(cfg.get("extra_ticks", cls.extra_ticks), f"{where}.extra_ticks", minimum=0)
-        return cls(positive(cfg.get("position_margin", cls.position_margin), f"{where}.position_margin", allow_zero=True), extra)
+    SECTION = "planner.guard"
+    position_margin: float = param(0.02, non_negative)
+    extra_ticks: int = param(2, at_least(0))
 
 
 @dataclass(frozen=True)
-class IBVSParams:
-    """IBVS planner's adaptive gain (planner.ibvs), ViSP's ``vpAdaptiveGain``:
+class IBVSParams(Params):
+    """IBVS planner's adaptive gain (section ``planner.ibvs``), ViSP's ``vpAdaptiveGain``:
     ``λ(‖e‖) = (λ0 − λ∞) exp(−λ'0 ‖e‖ / (λ0 − λ∞)) + λ∞`` (1/s; ‖e‖ in normalized image units).
 
     Attributes:
@@ -81,18 +73,32 @@ class IBVSParams:
         slope_0: λ'0, minus the slope of λ at ‖e‖ = 0 (1/s per unit of ‖e‖).
     """
 
-    lambda_0: float = 4.0
-    lambda_inf: float = 0.4
-    slope_0: float = 30.0
+    SECTION = "planner.ibvs"
+    lambda_0: float = param(4.0, positive)
+    lambda_inf: float = param(0.4, positive)
+    slope_0: float = param(30.0, non_negative)
 
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], where: str = "planner.ibvs") -> "IBVSParams":
-        check_keys(mapping(cfg, where), cls.__dataclass_fields__.keys(), where)
-        lam0 = positive(cfg.get("lambda_0", cls.lambda_0), f"{where}.lambda_0")
-        lam_inf = positive(cfg.get("lambda_inf", cls.lambda_inf), f"{where}.lambda_inf")
-        if lam_inf > lam0:
-            raise ConfigError(f"{where}.lambda_inf: must not exceed {where}.lambda_0 ({lam0:g}), got {lam_inf:g}")
-        return cls(lam0, lam_inf, positive(cfg.get("slope_0", cls.slope_0), f"{where}.slope_0", allow_zero=True))
+    def __post_init__(self) -> None:
+        if self.lambda_inf > self.lambda_0:
+            raise ConfigError(f"{self.SECTION}.lambda_inf: must not exceed {self.SECTION}.lambda_0 "
+                              f"({self.lambda_0:g}), got {self.lambda_inf:g}")
+
+
+def _planner_name(value: Any, where: str) -> str:
+    if not isinstance(value, str) or not value:
+        raise ConfigError(f"{where}: expected a planner name, got {value!r}")
+    return value
+
+
+@dataclass(frozen=True)
+class PlannerSpec(Params):
+    """The ``planner`` section: which planner and the parameters of its parts."""
+
+    SECTION = "planner"
+    name: str = param("joint", _planner_name)
+    diffik: DiffIKParams = param(DiffIKParams(), DiffIKParams.from_config)
+    guard: GuardParams = param(GuardParams(), GuardParams.from_config)
+    ibvs: IBVSParams = param(IBVSParams(), IBVSParams.from_config)
 
 
 def cartesian_limits_from_config(cfg: Mapping[str, Any], where: str = "robot.cartesian") -> CartesianLimits:
@@ -107,49 +113,60 @@ def cartesian_limits_from_config(cfg: Mapping[str, Any], where: str = "robot.car
     return CartesianLimits(*(positive(cfg[k], f"{where}.{k}") for k in keys))
 
 
+@dataclass(frozen=True)
+class ReplanInput:
+    """What a planner re-plans from, at the first tick after a detection lands.
+
+    Attributes:
+        t: the tick time (s), on the robot's clock.
+        q: the configuration now (nq,).
+        qd: the measured joint velocities now (nv,), rad/s (a planner that keeps its own exact
+            state, like the joint planner, need not use it).
+        r_nf: the filtered normalized direction (2,), eq. (4); ``‖r_nf‖ ≤ 1``.
+        phi_nf: the filtered normalized orientation, eq. (5); ``|φ_nf| ≤ 1``.
+        detection: the raw OBB of this frame (None when lost), for planners that servo on image
+            features (ibvs); the others ignore it.
+        t_capture: when the frame was captured (s), ``t − t_capture`` its latency.
+    """
+
+    t: float
+    q: np.ndarray
+    qd: np.ndarray
+    r_nf: np.ndarray
+    phi_nf: float
+    detection: Any = None
+    t_capture: float | None = None
+
+
+@dataclass
+class ReplanResult:
+    """What a re-plan did.
+
+    Attributes:
+        statuses: the active status codes (empty: as planned).
+        details: one line per code, why.
+        ruckig_result: Ruckig's result code (``ruckig.Result`` as int) of the last trajectory
+            Ruckig computed in this re-plan, or None when Ruckig was not asked.
+    """
+
+    statuses: set[Status] = field(default_factory=set)
+    details: dict[Status, str] = field(default_factory=dict)
+    ruckig_result: int | None = None
+
+
 class Planner(Protocol):
-    """The interface the closed loop drives."""
+    """The interface the servo core drives."""
 
     name: str
 
-    def start(self, q: np.ndarray) -> None: ...
-
-    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float,
-               detection: Any = None) -> tuple[set[Status], dict[Status, str]]:
-        """Re-plan at ``t`` (s) from ``q`` (nq,) with the filtered normalized direction ``r_nf``
-        (2,) and orientation ``phi_nf``; ``detection`` is the raw OBB of this frame (None when
-        lost), for planners that servo on image features (ibvs); the others ignore it."""
+    def start(self, q: np.ndarray) -> None:
+        """Begin at rest at configuration ``q`` (nq,)."""
         ...
 
-    def command(self, t: float, q: np.ndarray) -> np.ndarray: ...
+    def replan(self, inp: ReplanInput) -> ReplanResult:
+        """A new segment from ``inp`` (see :class:`ReplanInput`)."""
+        ...
 
-
-PLANNERS = ("joint", "cartesian", "ibvs")
-
-
-def make_planner(name: str, robot, cartesian: CartesianLimits, T_R: float, T_D: float, cfg: Mapping[str, Any], *,
-                 camera=None, depth: float | None = None, target_px=None, phi_target: float = 0.0,
-                 period: float = np.pi) -> Planner:
-    """Build the planner ``name`` (one of :data:`PLANNERS`) from the ``planner`` config section.
-
-    Keyword arguments (needed by ``ibvs`` only, ignored by the others): ``camera`` (intrinsics
-    ``fx, fy, cx, cy`` px), ``depth`` (the feature depth Z, m: the working distance),
-    ``target_px`` (2,) px, ``phi_target`` (rad) and the task's symmetry ``period`` (rad).
-    """
-    from .cartesian import CartesianPlanner
-    from .ibvs import IBVSPlanner
-    from .joint import JointPlanner
-
-    check_keys(mapping(cfg, "planner"), {"name", "diffik", "guard", "ibvs"}, "planner")
-    diffik = DiffIKParams.from_config(cfg.get("diffik") or {})
-    ibvs = IBVSParams.from_config(cfg.get("ibvs") or {})
-    if name == "joint":
-        return JointPlanner(robot, cartesian, T_R, T_D, diffik, GuardParams.from_config(cfg.get("guard") or {}))
-    if name == "cartesian":
-        return CartesianPlanner(robot, cartesian, T_R, T_D, diffik)
-    if name == "ibvs":
-        if camera is None or depth is None or target_px is None:
-            raise TypeError("make_planner('ibvs', ...) needs camera=, depth= and target_px=")
-        return IBVSPlanner(robot, cartesian, T_R, T_D, diffik, ibvs, camera.fx, camera.fy, camera.cx, camera.cy,
-                           positive(depth, "task.working_distance"), target_px, phi_target, period)
-    raise ConfigError(f"--planner: unknown planner '{name}' (known: {', '.join(PLANNERS)})")
+    def command(self, t: float, q: np.ndarray) -> np.ndarray:
+        """Joint velocities (nv,) rad/s to send at tick time ``t`` (s), configuration ``q`` (nq,)."""
+        ...

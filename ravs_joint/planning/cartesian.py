@@ -4,10 +4,11 @@ Per detection: targets ``v_t, v̇_t, v̈_t = v_max r, v̇_max r, v̈_max r`` (an
 eq. (8)–(9); the quintic from the previous targets to these over ``[0, T_D]`` (eq. 10–11);
 ``K = round(T_D / T_R)`` samples at ``linspace(0, T_D, K)``, one sent per tick (the last one held
 if the next detection is late); the start values of the next segment are these targets.
-Every tick the camera twist ``(v_x, v_y, ω_z) = −(v, ω)`` (DESIGN §3 signs) plus the held DoF is
+Every tick the camera twist ``(v_x, v_y, ω_z) = −(v, ω)`` (toward the target: an object right
+of the image centre moves the camera +x) plus the held DoF is
 turned into joint velocities by damped least squares at the current configuration. No joint
 limit is enforced: this is the method as published, and its limit ratios are reported as they
-come out (DESIGN §5).
+come out (max over ticks of the commanded joint velocity's finite differences over the limits).
 """
 
 from __future__ import annotations
@@ -17,30 +18,8 @@ import numpy as np
 from ..robot import RobotModel
 from ..servo import Quintic, map_targets
 from ..servo.mapping import CartesianLimits
-from .base import DiffIKParams
-from .diffik import damped_pinv, hold_twist, servo_twist
-from .status import Status
-
-
-def camera_twist_to_joints(robot: RobotModel, diffik: DiffIKParams, reference, q: np.ndarray,
-                           v_xy: np.ndarray, w_z: float) -> np.ndarray:
-    """Joint velocities (nv,) rad/s at configuration ``q`` (nq,) for the camera twist ``v_xy`` (2,)
-    m/s, ``w_z`` rad/s (camera frame), the uncommanded DoF held at ``reference`` (the start pose),
-    through the damped pseudo-inverse of the camera Jacobian (no null-space motion)."""
-    p = diffik
-    pose, J = robot.camera_pose_and_jacobian(q)
-    inv = damped_pinv(J, p.epsilon, p.lambda_max, np.asarray(p.weights))
-    V = servo_twist(v_xy, w_z, hold_twist(pose, reference, p.hold_gain_height, p.hold_gain_tilt))
-    return inv.pinv @ V
-
-
-def singularity_status(robot: RobotModel, q: np.ndarray, epsilon: float) -> tuple[set, dict]:
-    """``({SINGULARITY}, detail)`` when the camera Jacobian's σ_min at ``q`` is below ``epsilon``
-    (the pseudo-inverse is damped there), else ``(set(), {})``."""
-    sigma_min = float(np.linalg.svd(robot.camera_jacobian(q), compute_uv=False)[-1])
-    if sigma_min < epsilon:
-        return {Status.SINGULARITY}, {Status.SINGULARITY: f"sigma_min {sigma_min:.4g} < {epsilon:g}: damped"}
-    return set(), {}
+from .base import DiffIKParams, ReplanInput, ReplanResult
+from .diffik import camera_twist_to_joints, singularity_status
 
 
 class CartesianPlanner:
@@ -73,17 +52,17 @@ class CartesianPlanner:
         self._t0 = 0.0
         self._reference = self.robot.camera_pose(q)
 
-    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float, detection=None) -> tuple[set, dict]:
-        """New segment at time ``t`` (s) toward the targets of ``r_nf``, ``phi_nf`` (``detection`` unused)."""
+    def replan(self, inp: ReplanInput) -> ReplanResult:
+        """New segment at ``inp.t`` (s) toward the targets of ``inp.r_nf``, ``inp.phi_nf`` (the raw detection unused)."""
         c = self.cartesian
-        tg = map_targets(r_nf, phi_nf, c)
+        tg = map_targets(inp.r_nf, inp.phi_nf, c)
         target = np.array([[tg.v[0], tg.v[1], tg.w], [tg.v_dot[0], tg.v_dot[1], tg.w_dot],
                            [tg.v_ddot[0], tg.v_ddot[1], tg.w_ddot]])
         quintic = Quintic.from_boundary(self._start, target, self.T_D)
         self._samples = quintic(np.linspace(0.0, self.T_D, self.K))
         self._start = target
-        self._t0 = t
-        return singularity_status(self.robot, q, self.diffik.epsilon)
+        self._t0 = inp.t
+        return ReplanResult(*singularity_status(self.robot, inp.q, self.diffik.epsilon))
 
     def twist(self, t: float) -> np.ndarray:
         """The sample (3,) ``(v_x, v_y, ω)`` of the current segment at tick time ``t`` (direction space)."""

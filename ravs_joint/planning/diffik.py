@@ -4,9 +4,12 @@
   the damping raised smoothly as the smallest singular value falls below a threshold
   (Nakamura & Hanafusa; Chiaverini): ``λ² = λ_max² (1 − (σ_min/ε)²)`` for ``σ_min < ε``.
 * :func:`hold_twist` — the camera's uncommanded DoF (height along the table normal, tilt about
-  x and y) driven back to their start values (DESIGN §3), so long runs do not drift.
+  x and y) driven back to their start values, so long runs do not drift.
 * :func:`joint_limit_gradient` — a null-space velocity away from the joint limits on redundant
   arms.
+* :func:`camera_twist_to_joints` — the servoed twist with the held DoF, through the damped
+  pseudo-inverse at the current configuration (what the Cartesian and IBVS planners send);
+  :func:`singularity_status` — the status code when that inverse is damped.
 * :func:`servo_twist` — assembles the 6-D camera twist ``[v; ω]`` (camera frame, Pinocchio
   LOCAL) from the servoed components ``(v_x, v_y, ω_z)`` and the held ones.
 
@@ -19,6 +22,10 @@ from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
+
+from ..robot import RobotModel
+from .base import DiffIKParams
+from .status import Status
 
 
 @dataclass(frozen=True)
@@ -107,3 +114,24 @@ def joint_limit_gradient(angles: np.ndarray, lower: np.ndarray, upper: np.ndarra
     half = 0.5 * (upper[finite] - lower[finite])
     out[finite] = -speed * (angles[finite] - mid) / half
     return out
+
+
+def camera_twist_to_joints(robot: RobotModel, diffik: DiffIKParams, reference: pin.SE3, q: np.ndarray,
+                           v_xy: np.ndarray, w_z: float) -> np.ndarray:
+    """Joint velocities (nv,) rad/s at configuration ``q`` (nq,) for the camera twist ``v_xy`` (2,)
+    m/s, ``w_z`` rad/s (camera frame), the uncommanded DoF held at ``reference`` (the start pose),
+    through the damped pseudo-inverse of the camera Jacobian (no null-space motion)."""
+    p = diffik
+    pose, J = robot.camera_pose_and_jacobian(q)
+    inv = damped_pinv(J, p.epsilon, p.lambda_max, np.asarray(p.weights))
+    V = servo_twist(v_xy, w_z, hold_twist(pose, reference, p.hold_gain_height, p.hold_gain_tilt))
+    return inv.pinv @ V
+
+
+def singularity_status(robot: RobotModel, q: np.ndarray, epsilon: float) -> tuple[set, dict]:
+    """``({SINGULARITY}, detail)`` when the camera Jacobian's σ_min at ``q`` is below ``epsilon``
+    (the pseudo-inverse is damped there), else ``(set(), {})``."""
+    sigma_min = float(np.linalg.svd(robot.camera_jacobian(q), compute_uv=False)[-1])
+    if sigma_min < epsilon:
+        return {Status.SINGULARITY}, {Status.SINGULARITY: f"sigma_min {sigma_min:.4g} < {epsilon:g}: damped"}
+    return set(), {}

@@ -8,17 +8,16 @@ the targets decay to rest over N frames instead of jumping.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, Mapping
-
 import numpy as np
 
-from ..config import check_keys, integer, mapping, positive
+from ..config import Params, at_least, non_negative, param, positive
 from ..servo import MovingAverage, ServoError, normalize_direction, normalize_orientation
 
 
 @dataclass(frozen=True)
-class ServoParams:
-    """Parameters of the paper's pipeline (the paper gives no values; ours are in configs/planner).
+class ServoParams(Params):
+    """Parameters of the paper's pipeline, section ``servo`` (the paper gives no values; ours are
+    in configs/planner).
 
     Attributes:
         U_r: vicinity of the direction (px), eq. (2).
@@ -28,19 +27,12 @@ class ServoParams:
         N: moving-average size, eq. (4)–(5).
     """
 
-    U_r: float = 30.0
-    U_phi: float = 0.1745
-    aligned_tol_px: float = 0.0
-    aligned_tol_rad: float = 0.0
-    N: int = 5
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], where: str = "servo") -> "ServoParams":
-        check_keys(mapping(cfg, where), {"U_r", "U_phi", "aligned_tol_px", "aligned_tol_rad", "N"}, where)
-        n = integer(cfg.get("N", cls.N), f"{where}.N", minimum=1)
-        return cls(positive(cfg.get("U_r", cls.U_r), f"{where}.U_r"), positive(cfg.get("U_phi", cls.U_phi), f"{where}.U_phi"),
-                   positive(cfg.get("aligned_tol_px", 0.0), f"{where}.aligned_tol_px", allow_zero=True),
-                   positive(cfg.get("aligned_tol_rad", 0.0), f"{where}.aligned_tol_rad", allow_zero=True), n)
+    SECTION = "servo"
+    U_r: float = param(30.0, positive)
+    U_phi: float = param(0.1745, positive)
+    aligned_tol_px: float = param(0.0, non_negative)
+    aligned_tol_rad: float = param(0.0, non_negative)
+    N: int = param(5, at_least(1))
 
 
 class ServoFrontEnd:

@@ -1,4 +1,8 @@
-"""The limit guard: per-joint velocity segments that never break a limit (DESIGN §5).
+"""The limit guard: per-joint velocity segments that never break a limit.
+
+"Never break" is measured as a robot controller sees it: on the velocities commanded every T_R,
+their finite differences (acceleration, jerk) over the limits stay ≤ 1, and the integrated
+positions stay in range.
 
 A *segment* is a continuous joint-velocity profile in local time τ ≥ 0 (s), started at a
 re-plan and followed until the next one; it is sampled on the robot's T_R clock. The guard
@@ -29,110 +33,16 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
-from typing import Protocol
-
 import numpy as np
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from ..robot import JointLimits
 from ..servo.quintic import Quintic
+from .segments import QuinticSegment, RestSegment, RuckigSegment, Segment
 from .status import Status
 
 #: Limits used for planning are the robot's times (1 − PLAN_SLACK): room for round-off.
 PLAN_SLACK = 1e-9
-
-
-class Segment(Protocol):
-    """A joint-velocity profile in local time τ (s) from the start of the segment."""
-
-    def state(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """(displacement rad, velocity rad/s, acceleration rad/s², jerk rad/s³), each (n,)."""
-        ...
-
-    def velocity(self, tau: float) -> np.ndarray:
-        """Velocity (n,) rad/s at τ."""
-        ...
-
-    def states(self, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(displacement, velocity, acceleration), each (len(taus), n), at the times ``taus``."""
-        ...
-
-
-def _states_by_loop(segment, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    rows = [segment.state(float(t))[:3] for t in taus]
-    return tuple(np.array([r[i] for r in rows]) for i in range(3))  # type: ignore[return-value]
-
-
-@dataclass(frozen=True)
-class RestSegment:
-    """The arm at rest."""
-
-    n: int
-
-    def state(self, tau: float):
-        z = np.zeros(self.n)
-        return z, z.copy(), z.copy(), z.copy()
-
-    def velocity(self, tau: float) -> np.ndarray:
-        return np.zeros(self.n)
-
-    def states(self, taus: np.ndarray):
-        z = np.zeros((len(taus), self.n))
-        return z, z.copy(), z.copy()
-
-
-@dataclass(frozen=True)
-class QuinticSegment:
-    """A quintic per joint over [0, T], then constant velocity (its end has zero a and j)."""
-
-    quintic: Quintic
-    v_end: np.ndarray
-
-    def state(self, tau: float):
-        T = self.quintic.T
-        if tau <= T:
-            q = self.quintic
-            return q.integral(tau), q(tau), q(tau, 1), q(tau, 2)
-        z = np.zeros_like(self.v_end)
-        return self.quintic.integral(T) + self.v_end * (tau - T), self.v_end.copy(), z, z.copy()
-
-    def velocity(self, tau: float) -> np.ndarray:
-        return self.quintic(tau) if tau <= self.quintic.T else self.v_end.copy()
-
-    def states(self, taus: np.ndarray):
-        q, T = self.quintic, self.quintic.T
-        taus = np.asarray(taus, dtype=float)
-        inside = taus <= T
-        tc = np.minimum(taus, T)
-        disp, vel, acc = q.integral(tc), q(tc), q(tc, 1)
-        after = ~inside
-        if np.any(after):
-            disp[after] = q.integral(T) + np.outer(taus[after] - T, self.v_end)
-            vel[after] = self.v_end
-            acc[after] = 0.0
-        return disp, vel, acc
-
-
-@dataclass
-class RuckigSegment:
-    """A Ruckig trajectory (velocity interface); after its duration, constant velocity.
-
-    Its jerk is reported as 0: Ruckig's binding gives position, velocity and acceleration, and a
-    following quintic may start from any jerk (the limits bound |jerk|, not its rate of change).
-    """
-
-    trajectory: Trajectory
-
-    def state(self, tau: float):
-        p, v, a = self.trajectory.at_time(float(tau))
-        v = np.asarray(v)
-        return np.asarray(p), v, np.asarray(a), np.zeros_like(v)
-
-    def velocity(self, tau: float) -> np.ndarray:
-        return np.asarray(self.trajectory.at_time(float(tau))[1])
-
-    def states(self, taus: np.ndarray):
-        return _states_by_loop(self, taus)
 
 
 @dataclass
@@ -143,6 +53,7 @@ class GuardResult:
     statuses: set = field(default_factory=set)
     details: dict = field(default_factory=dict)
     target: np.ndarray | None = None
+    ruckig_result: int | None = None
 
 
 class LimitGuard:
@@ -176,6 +87,8 @@ class LimitGuard:
         self.hi = np.where(limits.continuous, np.inf, limits.upper - self.margin)
         self.bounded = ~limits.continuous
         self._otg = Ruckig(self.n)
+        #: Ruckig's result code (int) of the last trajectory it was asked for, None before any.
+        self.last_result: int | None = None
         self._sync_input = self._velocity_input(Synchronization.Phase)
         self._stop_input = self._velocity_input(Synchronization.No)
 
@@ -223,7 +136,9 @@ class LimitGuard:
                 try:
                     result = self._otg.calculate(inp, traj)
                 except RuckigError:
+                    self.last_result = int(Result.Error)
                     continue
+                self.last_result = int(result)
                 if result in (Result.Working, Result.Finished):
                     return traj
             return None
@@ -313,6 +228,13 @@ class LimitGuard:
             target: desired joint velocities (n,), rad/s.
         """
         _, v0, a0, j0 = current.state(tau)
+        self.last_result = None
+        out = self._plan(angles, current, v0, a0, j0, target)
+        out.ruckig_result = self.last_result
+        return out
+
+    def _plan(self, angles: np.ndarray, current: Segment, v0: np.ndarray, a0: np.ndarray, j0: np.ndarray,
+              target: np.ndarray) -> GuardResult:
         out = GuardResult(segment=current)
         target, scaled = self.clip_target(target)
         if scaled:

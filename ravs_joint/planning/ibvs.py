@@ -14,7 +14,7 @@ ViSP's adaptive gain (:func:`adaptive_gain`). The twist is saturated at the Cart
 is turned into joint velocities exactly like the Cartesian planner (damped pseudo-inverse, held
 DoF). No joint limit is enforced: the method as a user would run it.
 
-Signs (DESIGN §3): a static point moves as ``ẋ = −v_x / Z + …`` (so ``u̇ = −f_x v_x / Z``) and a
+Signs (OpenCV optical frame, x along +u, y along +v): a static point moves as ``ẋ = −v_x / Z + …`` (so ``u̇ = −f_x v_x / Z``) and a
 box rotates as ``φ̇ = −ω_z``.
 """
 
@@ -26,8 +26,8 @@ from ..perception.obb import OBB
 from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
 from ..transforms import wrap_angle
-from .base import DiffIKParams, IBVSParams
-from .cartesian import camera_twist_to_joints, singularity_status
+from .base import DiffIKParams, IBVSParams, ReplanInput, ReplanResult
+from .diffik import camera_twist_to_joints, singularity_status
 
 #: Columns of the point interaction matrix kept by the planner: v_x, v_y, ω_z.
 SERVOED = (0, 1, 5)
@@ -136,27 +136,26 @@ class IBVSPlanner:
         T_R, T_D: controller and detection periods (s).
         diffik: damping and held-DoF gains (null-space motion is not used).
         gains: adaptive gain λ0, λ∞, λ'0.
-        fx, fy, cx, cy: camera intrinsics (px).
-        depth: the points' depth Z (m): the working distance.
-        target_px: target pixel ξ (2,); phi_target: target angle φ* (rad); period: symmetry period (rad).
+        goal: camera intrinsics (px), the points' depth Z (m: the working distance), the target
+            pixel ξ, angle φ* (rad) and the task's symmetry period (rad), a
+            :class:`~ravs_joint.planning.factory.ImageGoal`.
     """
 
     name = "ibvs"
 
     def __init__(self, robot: RobotModel, cartesian: CartesianLimits, T_R: float, T_D: float, diffik: DiffIKParams,
-                 gains: IBVSParams, fx: float, fy: float, cx: float, cy: float, depth: float,
-                 target_px: np.ndarray, phi_target: float = 0.0, period: float = np.pi) -> None:
+                 gains: IBVSParams, goal) -> None:
         self.robot = robot
         self.cartesian = cartesian
         self.diffik = diffik
         self.gains = gains
         self.T_R = float(T_R)
         self.T_D = float(T_D)
-        self.intrinsics = (float(fx), float(fy), float(cx), float(cy))
-        self.depth = float(depth)
-        self.target_px = np.asarray(target_px, dtype=float).reshape(2)
-        self.phi_target = float(phi_target)
-        self.period = float(period)
+        self.intrinsics = (float(goal.fx), float(goal.fy), float(goal.cx), float(goal.cy))
+        self.depth = float(goal.depth)
+        self.target_px = np.asarray(goal.target_px, dtype=float).reshape(2)
+        self.phi_target = float(goal.phi_target)
+        self.period = float(goal.period)
         self._twist = np.zeros(3)
         self._reference = None
 
@@ -174,18 +173,13 @@ class IBVSPlanner:
         twist, _ = ibvs_twist(current, desired, self.depth, self.gains)
         return saturate(twist, self.cartesian.v_max, self.cartesian.w_max)
 
-    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float,
-               detection: OBB | None = None) -> tuple[set, dict]:
-        """New twist from ``detection`` (the filtered ``r_nf``, ``phi_nf`` are not used)."""
-        self._twist = self.twist_for(detection)
-        return singularity_status(self.robot, q, self.diffik.epsilon)
-
-    def twist(self, t: float) -> np.ndarray:
-        """The held twist (3,) ``(v_x, v_y, ω_z)`` (m/s, rad/s), camera frame."""
-        return self._twist
+    def replan(self, inp: ReplanInput) -> ReplanResult:
+        """New twist from ``inp.detection`` (the filtered ``r_nf``, ``phi_nf`` are not used)."""
+        self._twist = self.twist_for(inp.detection)
+        return ReplanResult(*singularity_status(self.robot, inp.q, self.diffik.epsilon))
 
     def command(self, t: float, q: np.ndarray) -> np.ndarray:
-        """Joint velocities (nv,) rad/s to send at tick time ``t`` (s)."""
+        """Joint velocities (nv,) rad/s to send at tick time ``t`` (s): the held twist mapped at ``q``."""
         return camera_twist_to_joints(self.robot, self.diffik, self._reference, q, self._twist[:2], float(self._twist[2]))
 
 

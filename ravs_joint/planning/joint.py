@@ -1,7 +1,7 @@
 """The joint-space planner of this project.
 
-Per detection (DESIGN §1): the paper's twist targets ``(v_x, v_y, ω_z) = −(v_max r_n,f, ω_max φ_n,f)``
-(eq. 8–9 with the signs of DESIGN §3), the held DoF from forward kinematics, mapped through the
+Per detection: the paper's twist targets ``(v_x, v_y, ω_z) = −(v_max r_n,f, ω_max φ_n,f)``
+(eq. 8–9, signs toward the target: an object right of the image centre moves the camera +x), the held DoF from forward kinematics, mapped through the
 damped pseudo-inverse of the camera Jacobian at the current configuration (plus null-space
 motion away from joint limits on redundant arms) to joint-velocity targets; then the limit
 guard (planning.guard) builds the segment: a quintic per joint over the shortest detection
@@ -11,7 +11,8 @@ by ``σ_min / ε``.
 
 The joint targets end with zero acceleration and jerk rather than the paper's
 ``v̇_t = v̇max·r``, ``v̈_t = v̈max·r``: a profile that ends accelerating cannot be held until the
-next, asynchronous detection without breaking the jerk limit (DESIGN §5), and the Cartesian
+next, asynchronous detection without breaking the jerk limit (the finite differences of the
+commanded velocity at T_R must stay within it), and the Cartesian
 planner keeps the paper's conditions for comparison.
 """
 
@@ -21,9 +22,10 @@ import numpy as np
 
 from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
-from .base import DiffIKParams, GuardParams
+from .base import DiffIKParams, GuardParams, ReplanInput, ReplanResult
 from .diffik import damped_pinv, hold_twist, joint_limit_gradient, servo_twist
-from .guard import LimitGuard, RestSegment, Segment
+from .guard import LimitGuard
+from .segments import RestSegment, Segment
 from .status import Status
 
 
@@ -77,15 +79,16 @@ class JointPlanner:
             target = target + inv.null @ joint_limit_gradient(self.robot.angles_from_q(q), lim.lower, lim.upper, p.null_speed)
         return target, statuses, details
 
-    def replan(self, t: float, q: np.ndarray, r_nf: np.ndarray, phi_nf: float, detection=None) -> tuple[set, dict]:
-        """Start a new segment at time ``t`` (s) from configuration ``q`` (nq,) (``detection`` unused)."""
-        target, statuses, details = self.joint_targets(q, r_nf, phi_nf)
-        result = self.guard.plan(self.robot.angles_from_q(q), self._segment, t - self._t0, target)
+    def replan(self, inp: ReplanInput) -> ReplanResult:
+        """Start a new segment at ``inp.t`` (s) from configuration ``inp.q`` (nq,), continuing from
+        the exact state of the segment being left (the measured ``inp.qd`` is not used)."""
+        target, statuses, details = self.joint_targets(inp.q, inp.r_nf, inp.phi_nf)
+        result = self.guard.plan(self.robot.angles_from_q(inp.q), self._segment, inp.t - self._t0, target)
         statuses |= result.statuses
         details.update(result.details)
         if Status.PLAN_FAILED not in result.statuses:
-            self._segment, self._t0 = result.segment, t
-        return statuses, details
+            self._segment, self._t0 = result.segment, inp.t
+        return ReplanResult(statuses, details, result.ruckig_result)
 
     def command(self, t: float, q: np.ndarray) -> np.ndarray:
         """Joint velocities (nv,) rad/s to send at tick time ``t`` (s)."""

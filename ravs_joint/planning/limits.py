@@ -1,4 +1,4 @@
-"""Limit ratios measured on the commanded signal (DESIGN §5).
+"""Limit ratios measured on the commanded signal, as a robot controller sees it.
 
 From the joint velocities ``q̇_k`` sent every ``T_R`` (the robot at rest before the first one):
 ``a_k = (q̇_k − q̇_{k−1}) / T_R``, ``j_k = (a_k − a_{k−1}) / T_R``; the ratios are

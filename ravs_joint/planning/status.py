@@ -32,6 +32,18 @@ class Status(enum.IntEnum):
     PLAN_FAILED = 7
 
 
+#: The order in which codes dominate: the first active one is "why the servo is not moving as
+#: planned" (a summary line shows it). Codes that stop the arm come before codes that slow it.
+DOMINANCE = (Status.PLAN_FAILED, Status.JOINT_LIMIT, Status.SINGULARITY, Status.DETECTION_LOST,
+             Status.VELOCITY_SCALED, Status.FALLBACK_RUCKIG, Status.ALIGNED)
+
+
+def dominant(active: Iterable[Status]) -> Status:
+    """The code of ``active`` that matters most (:data:`DOMINANCE`), or ``OK`` when none is active."""
+    active = set(active)
+    return next((s for s in DOMINANCE if s in active), Status.OK)
+
+
 #: Codes logged once per occurrence rather than as start/end spans.
 PER_SEGMENT = {Status.FALLBACK_RUCKIG}
 

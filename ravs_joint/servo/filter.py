@@ -36,7 +36,3 @@ class MovingAverage:
         self._buf[self._next] = s
         self._next = (self._next + 1) % self.size
         return moving_average(self._buf)
-
-    def reset(self) -> None:
-        self._buf[:] = 0.0
-        self._next = 0

@@ -1,6 +1,6 @@
 """Direction and orientation from an OBB, and their normalization: eq. (2) and (3).
 
-Signs (DESIGN §3): ``r = ξ − c`` (px) and ``e_φ = wrap(φ* − φ)`` over the task's symmetry
+Signs: ``r = ξ − c`` (px) and ``e_φ = wrap(φ* − φ)`` over the task's symmetry
 period (rad). Both are normalized to unit size far from the target and scaled down linearly
 inside the vicinities ``U_r`` (px) and ``U_φ`` (rad), so the planner slows on the approach; within
 the aligned tolerance they are zero ("0, if aligned").
@@ -34,7 +34,7 @@ def image_errors(center: np.ndarray, angle: float, target: np.ndarray, phi_targe
 
     Args:
         center: OBB centre ``c`` (2,), px.
-        angle: OBB angle ``φ`` (rad), DESIGN §3 convention.
+        angle: OBB angle ``φ`` (rad): the long axis from +u toward +v, in [−π/2, π/2).
         target: target pixel ``ξ`` (2,).
         phi_target: target orientation ``φ*`` (rad).
         period: symmetry period of the object's orientation (rad), π for a box.

@@ -7,7 +7,8 @@ and second derivatives are an acceleration and a jerk.
 
 :class:`Quintic` evaluates many such polynomials at once (one per DoF) and finds the exact
 maximum of ``|v|``, ``|v̇|`` and ``|v̈|`` over the interval from the roots of the next
-derivative (DESIGN §5: a check at the samples only is not enough).
+derivative (a check at the samples only is not enough: between samples the profile can exceed a
+limit, and so can the finite differences a controller measures).
 """
 
 from __future__ import annotations

@@ -1,105 +1,74 @@
-"""The multi-rate closed loop (DESIGN §4).
+"""The simulated world's closed loop: the servo core, the simulated robot and the scene's camera.
 
-Clock: ticks ``t_k = k·T_R``. Frames are captured at ``i·T_D`` (the robot's pose at that instant,
-interpolated within the tick; rendered when the detector needs images, blurred by the camera's
-twist), detected, and land ``latency`` later; at the first tick at or
-after a landing the front end normalizes and filters it and the planner re-plans. Every tick
-the planner's command is sent to the simulated robot, which tracks it (ideally, or with a
-first-order lag and dead time) and integrates its joint positions.
+:func:`simulate` wires the parts and lets :func:`ravs_joint.core.run_loop` drive them: the
+simulated robot (a robot driver), the scene's frames (a frame source whose pose comes from the
+robot through :class:`~ravs_joint.sim.robot.CameraOnRobot`), any detector. Beside the loop it
+records, per tick, the unwrapped joint values, the camera pose and the commanded camera twist,
+from which the ground-truth errors are computed at the end.
 """
 
 from __future__ import annotations
 
-import time
-from collections import deque
-from dataclasses import dataclass, field
-from types import SimpleNamespace
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, Callable
 
 import numpy as np
 import pinocchio as pin
 
 from ..camera import Camera
-from ..planning.base import Planner
-from ..planning.frontend import ServoFrontEnd
-from ..planning.status import EventLog, Status
+from ..core import Detector, Frame, FrameSource, LoopTiming, ServoCore, run_loop
+from ..core.protocols import RobotState
+from ..perception.obb import OBB
+from ..planning.status import EventLog
 from ..robot import RobotModel
-from ..servo import image_errors
+from .frames import SceneFrames
+from .render import Renderer
+from .robot import CameraOnRobot, SimulatedRobot, Tracking
 from .scene import Scene
 
 
-@dataclass(frozen=True)
-class Tracking:
-    """How the simulated robot follows commanded velocities.
+@dataclass
+class World:
+    """The simulated world of one run.
 
     Attributes:
-        lag_tau: first-order time constant (s); 0 = ideal tracking.
-        dead_ticks: pure delay in ticks before a command takes effect.
+        robot: the robot model.
+        camera: the camera model.
+        scene: the table and the object.
+        T_R: controller period (s).
+        tracking: how the simulated robot follows its commands.
+        renderer: draws the camera's images; None when the detector needs none.
     """
-
-    lag_tau: float = 0.0
-    dead_ticks: int = 0
-
-
-class SimulatedRobot:
-    """A kinematic robot driven by joint-velocity commands at T_R.
-
-    State: configuration ``q`` (nq,) and one unwrapped value per joint ``angles`` (nv,).
-    """
-
-    def __init__(self, robot: RobotModel, T_R: float, tracking: Tracking = Tracking()) -> None:
-        self.robot = robot
-        self.T_R = T_R
-        self.tracking = tracking
-        self.q = robot.home_q.copy()
-        self.angles = robot.home_angles.copy()
-        self.velocity = np.zeros(robot.nv)
-        self._delay: deque = deque([np.zeros(robot.nv)] * tracking.dead_ticks)
-
-    def step(self, qd_cmd: np.ndarray) -> None:
-        """Apply the command for one tick and integrate."""
-        cmd = qd_cmd
-        if self.tracking.dead_ticks:
-            self._delay.append(qd_cmd)
-            cmd = self._delay.popleft()
-        if self.tracking.lag_tau > 0:
-            alpha = 1.0 - np.exp(-self.T_R / self.tracking.lag_tau)
-            self.velocity = self.velocity + alpha * (cmd - self.velocity)
-        else:
-            self.velocity = np.asarray(cmd, dtype=float)
-        dq = self.velocity * self.T_R
-        self.q = self.robot.integrate(self.q, dq)
-        self.angles = self.angles + dq
-
-
-@dataclass
-class LoopSpec:
-    """Everything one run needs (built by :mod:`ravs_joint.sim.run`)."""
 
     robot: RobotModel
     camera: Camera
     scene: Scene
-    planner: Planner
-    frontend: ServoFrontEnd
-    detector: Any
     T_R: float
-    latency: float
-    duration: float
-    target_px: np.ndarray
-    phi_target: float
-    tracking: Tracking = field(default_factory=Tracking)
-    renderer: Any = None      # sim.render.Renderer for image detectors; None = no images (oracle)
-    frame_sink: Any = None    # optional callable (t, image, obb, truth) per rendered frame (servo --video)
+    tracking: Tracking = Tracking()
+    renderer: Renderer | None = None
 
 
 @dataclass
 class LoopResult:
-    """Per-tick and per-detection records of one run (shapes in DESIGN §7)."""
+    """Per-tick and per-detection records of one run.
+
+    Attributes:
+        t: tick times (K,), s.
+        q: unwrapped joint values at each tick (K, nv), rad or m.
+        qd_cmd: commanded joint velocities (K, nv), rad/s.
+        twist_cmd: camera twist ``J(q_k) q̇_k`` commanded at each tick (K, 6), camera frame.
+        err: ground-truth error per tick (K, 4): dx (m), dy (m), dφ (rad), pixel distance.
+        det_t: capture times of the detections used (D,), s.
+        det_obb: their boxes (D, 6) ``cx, cy, w, h, angle, score``, NaN when lost.
+        events: the core's status events.
+        detector_seconds: wall time of each detection (F,), s.
+        replans: number of re-plans.
+    """
 
     t: np.ndarray
     q: np.ndarray
     qd_cmd: np.ndarray
-    twist_cmd: np.ndarray   # (K, 6) camera twist J(q_k) q̇_k commanded at each tick, camera frame
+    twist_cmd: np.ndarray
     err: np.ndarray
     det_t: np.ndarray
     det_obb: np.ndarray
@@ -108,75 +77,51 @@ class LoopResult:
     replans: int
 
 
-def simulate(spec: LoopSpec) -> LoopResult:
-    """Run the closed loop for ``spec.duration`` seconds."""
-    robot, cam, planner = spec.robot, spec.camera, spec.planner
-    T_R, T_D = spec.T_R, cam.T_D
-    n_ticks = int(round(spec.duration / T_R)) + 1
-    nv = robot.nv
-    sim = SimulatedRobot(robot, T_R, spec.tracking)
-    planner.start(sim.q)
-    log = EventLog()
+class _Recorder:
+    """Per tick: the simulated robot's unwrapped joint values, the camera pose, the commanded twist."""
 
-    t_hist = np.arange(n_ticks) * T_R
-    q_hist = np.zeros((n_ticks, nv))
-    qd_hist = np.zeros((n_ticks, nv))
-    R_hist = np.zeros((n_ticks, 3, 3))
-    p_hist = np.zeros((n_ticks, 3))
-    twist_hist = np.zeros((n_ticks, 6))
-    det_t, det_obb, det_seconds = [], [], []
-    pending: deque = deque()
-    frame = 0
-    q_prev = sim.q.copy()
-    model, data, fid = robot.model, robot.data, robot.camera_frame_id
-    replans = 0
+    def __init__(self, sim: SimulatedRobot, n_ticks: int) -> None:
+        self.sim = sim
+        robot = sim.robot
+        self.model, self.data, self.fid = robot.model, robot.model.createData(), robot.camera_frame_id
+        self.k = 0
+        self.angles = np.zeros((n_ticks, robot.nv))
+        self.R = np.zeros((n_ticks, 3, 3))
+        self.p = np.zeros((n_ticks, 3))
+        self.twist = np.zeros((n_ticks, 6))
 
-    for k in range(n_ticks):
-        t = t_hist[k]
-        # camera frames captured in (t_{k-1}, t_k]: robot pose interpolated within the tick
-        while frame * T_D <= t + 1e-12:
-            t_c = frame * T_D
-            # the robot's actual motion over the tick (lag and dead time included), interpolated
-            q_c = robot.integrate(q_prev, robot.difference(q_prev, sim.q) * ((t_c - (t - T_R)) / T_R)) if k > 0 else sim.q
-            pose = robot.camera_pose(q_c)
-            image = None
-            if spec.renderer is not None:
-                # motion blur from the camera's actual twist at capture (the robot's velocity)
-                twist = robot.camera_jacobian(q_c) @ sim.velocity
-                image = spec.renderer.render(cam, pose, twist)
-            view = SimpleNamespace(t=t_c, truth=spec.scene.truth_obb(pose, cam), image=image)
-            w0 = time.perf_counter()
-            obb = spec.detector.detect_frame(view)
-            det_seconds.append(time.perf_counter() - w0)
-            if spec.frame_sink is not None and image is not None:
-                spec.frame_sink(t_c, image, obb, view.truth)
-            pending.append((t_c + spec.latency, t_c, obb))
-            frame += 1
-        # detections landed by now: filter and re-plan
-        while pending and pending[0][0] <= t + 1e-12:
-            _, t_c, obb = pending.popleft()
-            det_t.append(t_c)
-            det_obb.append(obb.as_array() if obb is not None else np.full(6, np.nan))
-            err = None if obb is None else image_errors(obb.center, obb.angle, spec.target_px, spec.phi_target,
-                                                         spec.scene.period)
-            r_nf, phi_nf, aligned = spec.frontend.update(err)
-            statuses, details = planner.replan(t, sim.q, r_nf, phi_nf, detection=obb)
-            if obb is None:
-                statuses.add(Status.DETECTION_LOST)
-            if aligned:
-                statuses.add(Status.ALIGNED)
-            log.update(t, statuses, details)
-            replans += 1
-        qd = np.asarray(planner.command(t, sim.q), dtype=float)
-        pin.computeJointJacobians(model, data, sim.q)
-        M = pin.updateFramePlacement(model, data, fid)
-        R_hist[k], p_hist[k] = M.rotation, M.translation
-        twist_hist[k] = pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL) @ qd
-        q_hist[k] = sim.angles
-        qd_hist[k] = qd
-        q_prev = sim.q.copy()
-        sim.step(qd)
+    def tick(self, state: RobotState, qd: np.ndarray) -> None:
+        k = self.k
+        pin.computeJointJacobians(self.model, self.data, state.q)
+        M = pin.updateFramePlacement(self.model, self.data, self.fid)
+        self.R[k], self.p[k] = M.rotation, M.translation
+        self.twist[k] = pin.getFrameJacobian(self.model, self.data, self.fid, pin.ReferenceFrame.LOCAL) @ qd
+        self.angles[k] = self.sim.angles
+        self.k += 1
 
-    err = spec.scene.errors(R_hist, p_hist, cam, spec.target_px, spec.phi_target)
-    return LoopResult(t_hist, q_hist, qd_hist, twist_hist, err, np.asarray(det_t), np.asarray(det_obb).reshape(-1, 6), log,
-                      np.asarray(det_seconds), replans)
+
+def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTiming, *,
+             source: FrameSource | None = None,
+             frame_sink: Callable[[Frame, OBB | None], Any] | None = None) -> LoopResult:
+    """Run the closed loop for ``timing.duration`` seconds of simulated time.
+
+    Args:
+        world: robot, camera, scene, controller period, tracking, renderer.
+        core: the servo core (a fresh one: its planner is started here).
+        detector: any detector.
+        timing: duration and capture-to-landing latency.
+        source: the frames; default the scene seen from the simulated robot's camera (a replay
+            source drives the core against the simulated robot instead).
+        frame_sink: called with every frame and its detection (a video writer).
+    """
+    sim = SimulatedRobot(world.robot, world.T_R, world.tracking)
+    if source is None:
+        source = SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
+    rec = _Recorder(sim, int(round(timing.duration / world.T_R)) + 1)
+    out = run_loop(core, sim, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick)
+    target = np.asarray(core.target.target_px, dtype=float)
+    err = world.scene.errors(rec.R, rec.p, world.camera, target, core.target.phi_target)
+    det_t = np.asarray([t for t, _ in core.detections])
+    det_obb = np.asarray([o.as_array() if o is not None else np.full(6, np.nan) for _, o in core.detections]).reshape(-1, 6)
+    return LoopResult(out.t, rec.angles, out.qd_cmd, rec.twist, err, det_t, det_obb, core.events,
+                      out.detector_seconds, core.replans)

@@ -1,4 +1,5 @@
-"""The planar scene, placed from the robot (DESIGN §7), and the ground-truth errors (DESIGN §6).
+"""The planar scene, placed from the robot (not the robot from the scene), and the
+ground-truth errors in the table plane.
 
 At the home configuration the table plane is perpendicular to the camera's optical axis at the
 task's working distance; the *aligned* object pose has its centre on the ray through the target

@@ -8,6 +8,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
+from ..core.protocols import Frame
 from ..errors import ConfigError
 from ..perception.draw import draw_obb, draw_path, draw_target
 from ..perception.obb import OBB
@@ -15,7 +16,7 @@ from ..servo import image_errors
 
 
 class ServoVideo:
-    """Writes one frame per camera image (``frame``), then ``close()``.
+    """Writes one frame per camera image (``frame``, or ``on_frame`` as the loop's observer), then ``close()``.
 
     Args:
         path: the MP4 file (mp4v codec).
@@ -35,6 +36,11 @@ class ServoVideo:
         self._writer: cv2.VideoWriter | None = None
         self._path_px: list[np.ndarray] = []
         self.frames = 0
+
+    def on_frame(self, frame: Frame, obb: OBB | None) -> None:
+        """The loop's frame observer: every frame with pixels is written, with its truth."""
+        if frame.image is not None:
+            self.frame(frame.t_capture, frame.image, obb, frame.truth)
 
     def frame(self, t: float, image: np.ndarray, obb: OBB | None, truth: OBB | None) -> None:
         """Draw and write the image (BGR uint8 H×W×3) captured at ``t`` s with its detection."""

@@ -1,4 +1,4 @@
-"""Initial errors of the paper's experiments (DESIGN §6).
+"""Initial errors of the paper's experiments (the paper's §IV protocol).
 
 small: 35 mm on a circle, rotations −15°…15° in 3° steps; large: 70 mm, −25°…25° in 5° steps;
 11 runs each, run i at angle i·360°/11 on the circle with the i-th rotation.
@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..errors import ConfigError
+from .errors import ConfigError
 
 SETS = {"small": (35.0, 15.0, 3.0), "large": (70.0, 25.0, 5.0)}
 RUNS_PER_SET = 11

@@ -1,0 +1,198 @@
+"""The ``ravs-joint`` subcommands, one function each: parsed arguments in, exit status out."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import ConfigError
+from .parser import EXIT_OK, robot_kwargs, run_kwargs
+
+
+def _fmt(v: Any, spec: str = ".3f") -> str:
+    return "-" if v is None else format(v, spec)
+
+
+def cmd_servo(a: argparse.Namespace) -> int:
+    from ..sim.run import resolve_config, run_servo
+
+    cfg = resolve_config(**run_kwargs(a))
+    summary, _ = run_servo(cfg, Path(a.out), video=Path(a.out) / "video.mp4" if a.video else None)
+    if not a.quiet:
+        fe, lr = summary["final_error"], summary["limit_ratios"]
+        print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, planner {cfg['planner']['name']}, "
+              f"initial {cfg['initial']['dx_mm']:.1f} mm, {cfg['initial']['dy_mm']:.1f} mm, {cfg['initial']['dphi_deg']:.1f} deg")
+        print(f"  converged {summary['converged']}  final dx {fe['dx_mm']:.4f} mm  dy {fe['dy_mm']:.4f} mm  "
+              f"dphi {fe['dphi_deg']:.4f} deg  ({fe['px']:.3f} px)")
+        print(f"  t_r {_fmt(summary['t_r'])} s (bound {summary['t_bound']:.3f})  t_phi {_fmt(summary['t_phi'])} s "
+              f"(bound {summary['t_bound_phi']:.3f})")
+        print(f"  limit ratios: velocity {lr['velocity']:.3f}  acceleration {lr['acceleration']:.3f}  jerk {lr['jerk']:.3f}  "
+              f"positions {'ok' if summary['position_limit_ok'] else 'OUT OF RANGE'}")
+        print(f"  wrote {Path(a.out) / 'run.json'} and trajectory.npz" + (" and video.mp4" if a.video else ""))
+    return EXIT_OK
+
+
+def cmd_check_robot(a: argparse.Namespace) -> int:
+    from ..robot import RobotModel
+    from ..config import load_named
+    from ..sim.resolve import resolve_robot
+
+    cfg = resolve_robot(**robot_kwargs(a), defaults=load_named("planner", "default"))
+    robot = RobotModel.from_config(cfg)
+    info = robot.describe()
+    lim = robot.limits
+    problems = []
+    clearance = np.minimum(robot.home_angles - lim.lower, lim.upper - robot.home_angles)
+    for name, c in zip(lim.names, clearance):
+        if np.isfinite(c) and c < 0.3:
+            problems.append(f"joint {name} is {c:.3f} rad from a position limit at home")
+    if info["jacobian_condition"] > 100:
+        problems.append(f"camera Jacobian condition number {info['jacobian_condition']:.1f} at home: near a singularity")
+    J = robot.camera_jacobian(robot.home_q)
+    if np.linalg.matrix_rank(J[[0, 1, 5]], tol=1e-6) < 3:
+        problems.append("the camera cannot translate in x, y and turn about its optical axis at home")
+    if robot.nv < 6:
+        problems.append(f"{robot.nv} DoF: camera height and tilt are held only in the least-squares sense")
+    z = np.asarray(info["camera_z_axis"])
+    if abs(z[2]) < 0.99:
+        problems.append(f"camera optical axis at home is {np.degrees(np.arccos(min(1.0, abs(z[2])))):.1f} deg from vertical")
+    info["problems"] = problems
+    info["limits"] = {n: {"velocity": float(v), "acceleration": float(ac), "jerk": float(j), "lower": float(lo), "upper": float(hi)}
+                      for n, v, ac, j, lo, hi in zip(lim.names, lim.velocity, lim.acceleration, lim.jerk, lim.lower, lim.upper)}
+    if a.json:
+        print(json.dumps(info, indent=2))
+        return EXIT_OK
+    print(f"robot {info['name']}  ({info['urdf']})")
+    print(f"  DoF {info['dof']} (nq {info['nq']}), ee frame {info['ee_frame']}")
+    print(f"  {'joint':<24}{'home':>9}{'lower':>9}{'upper':>9}{'vel':>8}{'acc':>8}{'jerk':>9}")
+    for n, h in zip(lim.names, robot.home_angles):
+        L = info["limits"][n]
+        print(f"  {n:<24}{h:>9.4f}{L['lower']:>9.3f}{L['upper']:>9.3f}{L['velocity']:>8.3f}{L['acceleration']:>8.2f}{L['jerk']:>9.1f}")
+    p, zc = info["camera_position"], info["camera_z_axis"]
+    print(f"  camera at home: position ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m, optical axis ({zc[0]:.3f}, {zc[1]:.3f}, {zc[2]:.3f})")
+    print(f"  camera Jacobian at home: condition number {info['jacobian_condition']:.2f}, sigma_min {info['jacobian_sigma_min']:.4f}")
+    print("  problems: " + ("none" if not problems else ""))
+    for pr in problems:
+        print(f"    - {pr}")
+    return EXIT_OK
+
+
+def cmd_demo(a: argparse.Namespace) -> int:
+    from ..sim.run import resolve_config, run_servo
+
+    out = Path(a.out)
+    rows = {}
+    for planner in ("cartesian", "joint"):
+        cfg = resolve_config(robot="ur5e", camera="d435", task="dsub", initial="large", index=a.index, planner=planner)
+        summary, _ = run_servo(cfg, out / planner)
+        rows[planner] = summary
+    ini = cfg["initial"]
+    print(f"ravs-joint demo: UR5e + D435, dsub, large initial error #{a.index} "
+          f"({ini['dx_mm']:.1f} mm, {ini['dy_mm']:.1f} mm, {ini['dphi_deg']:.1f} deg), oracle detector, 20 s")
+    print(f"{'':28}{'cartesian (paper)':>20}{'joint (ravs-joint)':>20}")
+    lines = [("converged", lambda s: str(s["converged"])),
+             ("final dx [mm]", lambda s: f"{s['final_error']['dx_mm']:.4f}"),
+             ("final dy [mm]", lambda s: f"{s['final_error']['dy_mm']:.4f}"),
+             ("final dphi [deg]", lambda s: f"{s['final_error']['dphi_deg']:.4f}"),
+             ("t_r [s] (bound)", lambda s: f"{_fmt(s['t_r'])} ({s['t_bound']:.2f})"),
+             ("t_phi [s] (bound)", lambda s: f"{_fmt(s['t_phi'])} ({s['t_bound_phi']:.2f})"),
+             ("joint velocity / limit", lambda s: f"{s['limit_ratios']['velocity']:.3f}"),
+             ("joint accel. / limit", lambda s: f"{s['limit_ratios']['acceleration']:.3f}"),
+             ("joint jerk / limit", lambda s: f"{s['limit_ratios']['jerk']:.3f}"),
+             ("joint positions in range", lambda s: str(s["position_limit_ok"])),
+             ("camera accel. / own limit", lambda s: f"{s['twist_limit_ratios']['a']:.3f}"),
+             ("camera jerk / own limit", lambda s: f"{s['twist_limit_ratios']['j']:.3f}"),
+             ("camera yaw jerk / own limit", lambda s: f"{s['twist_limit_ratios']['zeta']:.3f}"),
+             ("Ruckig fallbacks", lambda s: str(s["event_counts"].get("FALLBACK_RUCKIG", 0)))]
+    for label, f in lines:
+        print(f"{label:<28}{f(rows['cartesian']):>20}{f(rows['joint']):>20}")
+    print("Joint ratios: commanded joint signal against the robot's joint limits; camera ratios: the commanded")
+    print("camera twist against the Cartesian limits the paper's planner plans with. Above 1 = a broken limit.")
+    print(f"runs written under {out}/cartesian and {out}/joint (run.json, trajectory.npz)")
+    return EXIT_OK
+
+
+def cmd_dataset(a: argparse.Namespace) -> int:
+    from ..experiments.detection import export_dataset
+    n = export_dataset(a.task, a.scene, a.n, a.out, [c for c in a.cameras.split(",") if c], a.seed, a.initial, a.split,
+                       a.quiet)
+    if not a.quiet:
+        print(f"wrote {n} images and labels under {a.out}")
+    return EXIT_OK
+
+
+def cmd_train(a: argparse.Namespace) -> int:
+    from ..experiments.detection import format_summary, train_folder
+    fig = train_folder(a.data, a.out, epochs=a.epochs, batch=a.batch, lr=a.lr, init=a.init, val_fraction=a.val,
+                       seed=a.seed, threads=a.threads, task=a.task, quiet=a.quiet)
+    print(f"trained on {fig['train_images']} images in {fig['minutes']:.1f} min, loss {fig['loss_first']:.3f} -> "
+          f"{fig['loss_last']:.3f}; wrote {a.out}")
+    if fig.get("val_images"):
+        print(f"validation ({fig['val_images']} images):")
+        print(format_summary(fig))
+    return EXIT_OK
+
+
+def cmd_eval(a: argparse.Namespace) -> int:
+    import torch
+    from ..experiments.detection import eval_indices, evaluate, format_summary, make_detector
+    from ..perception.dataset import open_dataset
+    torch.set_num_threads(max(1, a.threads))
+    det = make_detector(a.model, a.task)
+    if hasattr(det, "threads"):
+        det.threads = max(1, a.threads)
+    ds = open_dataset(a.data)
+    idx = eval_indices(ds)
+    s = evaluate(det, ds, idx, progress=sys.stderr.isatty()).summary()
+    print(format_summary(s))
+    if a.json:
+        Path(a.json).parent.mkdir(parents=True, exist_ok=True)
+        Path(a.json).write_text(json.dumps({"model": a.model, "data": a.data, **s}, indent=2) + "\n")
+    return EXIT_OK
+
+
+def cmd_detect(a: argparse.Namespace) -> int:
+    from ..experiments.detection import detect_media
+    s = detect_media(a.model, a.out, video=a.video, images=a.images, task=a.task, fps=a.fps, quiet=a.quiet)
+    print(f"{s['frames']} frames, {s['detected']} with a detection, median {s['median_ms']:.2f} ms; "
+          f"wrote {s['csv']} and {s['video']}")
+    return EXIT_OK
+
+
+def _int_list(text: str | None, what: str) -> list[int] | None:
+    if text is None:
+        return None
+    try:
+        return [int(x) for x in text.split(",") if x.strip() != ""]
+    except ValueError:
+        raise ConfigError(f"{what}: expected comma-separated integers, got {text!r}") from None
+
+
+def cmd_bench(a: argparse.Namespace) -> int:
+    from ..experiments.bench import bench_paper, bench_transfer
+    from ..progress import progress_bar
+    if a.jobs < 1:
+        raise ConfigError(f"--jobs: must be at least 1, got {a.jobs}")
+    indices = _int_list(a.indices, "--indices")
+    if indices is not None and any(not 0 <= i <= 10 for i in indices):
+        raise ConfigError(f"--indices: runs of a set are 0..10, got {a.indices}")
+    bar = None if a.quiet else progress_bar("run")
+    common = dict(n_jobs=a.jobs, overrides=a.overrides, indices=indices, duration=a.duration, progress=bar)
+    if a.bench_command == "paper":
+        planners = a.planners.split(",") if a.planners else None
+        paths = bench_paper(a.out, config=a.config, planners=planners, quick=a.quick, seed=a.seed, **common)
+    else:
+        if a.quick and indices is None:
+            common["indices"] = [0, 4, 8]
+        robots = a.robots.split(",") if a.robots else None
+        paths = bench_transfer(a.out, robots=robots, planners=a.planners.split(","), camera=a.camera, task=a.task,
+                               scene=a.scene, detector=a.detector, seed=a.seed or 0, **common)
+    if not a.quiet:
+        for name, p in paths.items():
+            print(f"{name}: {p}")
+    return EXIT_OK

@@ -1,0 +1,149 @@
+"""The ``ravs-joint`` command line: its parser (every subcommand and option)."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from typing import Any
+
+from .. import __version__
+from ..config import available
+
+EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse, but a usage error is one line and exit status 2."""
+
+    def error(self, message: str) -> None:  # type: ignore[override]
+        sys.stderr.write(f"{self.prog}: error: {message}\n")
+        raise SystemExit(EXIT_INPUT)
+
+
+def robot_args(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("robot (either --robot or --urdf with --ee-frame)")
+    g.add_argument("--robot", help=f"packaged robot config name ({', '.join(available('robots'))}) or a robot YAML")
+    g.add_argument("--urdf", help="URDF file, or an example-robot-data name / erd:<path>")
+    g.add_argument("--ee-frame", help="frame the camera is mounted on")
+    g.add_argument("--home-q", help="home joint values Q1,..,Qn (rad, one per joint after locking); "
+                                    "write --home-q=-1.5,... when the first value is negative")
+    g.add_argument("--camera-mount", help="camera optical frame in the ee frame: X,Y,Z,ROLL,PITCH,YAW (m, rad)")
+    g.add_argument("--limits", help="limits YAML: joints: {NAME: {velocity, acceleration, jerk}}")
+    g.add_argument("--lock", help="joints to lock: J1,J2 or J1=POS,J2=POS (rad or m)")
+
+
+def run_args(p: argparse.ArgumentParser) -> None:
+    """What one run servoes and how: camera, task, scene, initial error, planner, detector, time, overrides."""
+    p.add_argument("--camera", default="d435", help=f"camera name ({', '.join(available('cameras'))}) or YAML file")
+    p.add_argument("--task", default="dsub", help=f"task ({', '.join(available('tasks'))}) or YAML file")
+    p.add_argument("--scene", default="normal", help="normal | clutter")
+    p.add_argument("--initial", default="large", help="small | large | DX_MM,DY_MM,DPHI_DEG (--initial=-30,20,5 if negative)")
+    p.add_argument("--index", type=int, default=0, help="run of the initial-error set, 0-10")
+    p.add_argument("--planner", default=None, help="joint | cartesian | ibvs (default: joint)")
+    p.add_argument("--detector", default=None, help="oracle (default) | classical | cnn")
+    p.add_argument("--duration", type=float, default=None, help="seconds (default 20)")
+    p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+    p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override any resolved configuration value by its dotted run.json key")
+
+
+def robot_kwargs(a: argparse.Namespace) -> dict[str, Any]:
+    """The robot options of a parsed command line, as :func:`~ravs_joint.sim.resolve.resolve_robot` takes them."""
+    return dict(robot=a.robot, urdf=a.urdf, ee_frame=a.ee_frame, home_q=a.home_q, camera_mount=a.camera_mount,
+                limits=a.limits, lock=a.lock)
+
+
+def run_kwargs(a: argparse.Namespace) -> dict[str, Any]:
+    """The robot and run options of a parsed command line, as ``resolve_config`` takes them."""
+    return dict(robot_kwargs(a), camera=a.camera, task=a.task, scene=a.scene, initial=a.initial, index=a.index,
+                planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed, overrides=a.overrides)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    p = _Parser(prog="ravs-joint", description="Robot-agnostic visual servoing with joint-space planning.")
+    p.add_argument("--version", action="version", version=f"ravs-joint {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, parser_class=_Parser)
+
+    s = sub.add_parser("servo", help="run one closed-loop servo simulation and write run.json + trajectory.npz")
+    robot_args(s)
+    run_args(s)
+    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--video", action="store_true", help="also write OUT/video.mp4: the camera view with the detected OBB, "
+                                                        "the target and the OBB's path (rendered even for the oracle)")
+    s.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    c = sub.add_parser("check-robot", help="load a robot and report DoF, limits, camera pose at home and problems")
+    robot_args(c)
+    c.add_argument("--json", action="store_true", help="print the report as JSON")
+
+    ds = sub.add_parser("dataset", help="rendered datasets in the YOLO-OBB format")
+    dsub_ = ds.add_subparsers(dest="dataset_command", required=True, parser_class=_Parser)
+    e = dsub_.add_parser("export", help="render images of a task and write YOLO-OBB labels")
+    e.add_argument("--task", required=True, help=f"task ({', '.join(available('tasks'))}) or a task YAML")
+    e.add_argument("--scene", default="clutter", help="normal | clutter (default clutter)")
+    e.add_argument("--n", type=int, required=True, help="number of images")
+    e.add_argument("--cameras", default="d435,aca2040", help="camera names or YAMLs, taken in turn (default d435,aca2040)")
+    e.add_argument("--initial", default="any", help="any (target anywhere, any yaw) | large (within the large initial error)")
+    e.add_argument("--split", action="store_true", help="write train/ and val/ (75/25) instead of a flat folder")
+    e.add_argument("--seed", type=int, default=0)
+    e.add_argument("--out", required=True, help="dataset folder (DIR/images, DIR/labels)")
+    e.add_argument("--quiet", action="store_true")
+
+    t = sub.add_parser("train", help="train the OBB network on a YOLO-OBB folder (rendered or your own labelled images)")
+    t.add_argument("--data", required=True, help="dataset folder (flat: split 75/25 here; or train/ and val/)")
+    t.add_argument("--out", required=True, help="weights file to write (.pt)")
+    t.add_argument("--epochs", type=int, default=100, help="passes over the training images (default 100)")
+    t.add_argument("--batch", type=int, default=16, help="images per step (default 16)")
+    t.add_argument("--lr", type=float, default=0.01, help="SGD learning rate (default 0.01)")
+    t.add_argument("--val", type=float, default=0.25, help="validation share of a flat folder (default 0.25)")
+    t.add_argument("--init", default=None, help="start from a weights file or a task's shipped weights (e.g. dsub)")
+    t.add_argument("--task", default=None, help="task name stored in the weights (default: the folder's name)")
+    t.add_argument("--threads", type=int, default=None, help="torch threads (default: all cores)")
+    t.add_argument("--seed", type=int, default=0)
+    t.add_argument("--quiet", action="store_true")
+
+    ev = sub.add_parser("eval-detector", help="mAP50, mAP50-95, detection rate, centre/angle errors and latency on a folder")
+    ev.add_argument("--model", required=True, help="weights file, a task with shipped weights (dsub, horse), or classical")
+    ev.add_argument("--data", required=True, help="YOLO-OBB folder (its val/ split if it has one, else every image)")
+    ev.add_argument("--task", default=None, help="task for --model classical (its aspect)")
+    ev.add_argument("--json", default=None, help="also write the figures to this JSON file")
+    ev.add_argument("--threads", type=int, default=1, help="torch threads (default 1)")
+
+    dt = sub.add_parser("detect", help="run a detector on a video or an image folder: CSV of OBBs and an annotated video")
+    src = dt.add_mutually_exclusive_group(required=True)
+    src.add_argument("--video", help="video file (anything OpenCV reads)")
+    src.add_argument("--images", help="folder of images, in name order")
+    dt.add_argument("--model", required=True, help="weights file, a task with shipped weights, or classical")
+    dt.add_argument("--task", default=None, help="task for --model classical")
+    dt.add_argument("--fps", type=float, default=30.0, help="frame rate for --images (default 30)")
+    dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")
+    dt.add_argument("--quiet", action="store_true")
+
+    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV) and transfer (every robot)")
+    bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=_Parser)
+    bp = bsub.add_parser("paper", help="the paper's grid (2 systems x 2 tasks x 2 scenes x 2 sets x 11 runs) per planner")
+    bp.add_argument("--quick", action="store_true", help="one run per cell (index 8 of each set)")
+    bp.add_argument("--planners", default=None, help="comma-separated: joint, cartesian, ibvs (default: the configuration's, joint,cartesian)")
+    bp.add_argument("--config", default="paper", help="bench configuration name or YAML (default: paper, the reproduction configuration)")
+    bt = bsub.add_parser("transfer", help="the dsub task with the same weights on every robot config, small and large errors")
+    bt.add_argument("--robots", default=None, help=f"comma-separated robot configs (default all: {', '.join(available('robots'))})")
+    bt.add_argument("--planners", default="joint,cartesian", help="comma-separated (default joint,cartesian)")
+    bt.add_argument("--camera", default="d435")
+    bt.add_argument("--task", default="dsub")
+    bt.add_argument("--scene", default="normal", help="normal | clutter (default normal)")
+    bt.add_argument("--detector", default="cnn", help="cnn (default) | classical | oracle")
+    bt.add_argument("--quick", action="store_true", help="three runs per set (indices 0, 4, 8) instead of 11")
+    for q in (bp, bt):
+        q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+        q.add_argument("--indices", default=None, help="runs of each set, e.g. 0,4,8 (default all 11)")
+        q.add_argument("--duration", type=float, default=None, help="seconds per run (default 20, the paper's)")
+        q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+        q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                       help="override a value of every run (after the configuration's own)")
+        q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
+        q.add_argument("--quiet", action="store_true", help="no progress bar")
+
+    d = sub.add_parser("demo", help="UR5e, dsub, large initial error, both planners side by side")
+    d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
+    d.add_argument("--index", type=int, default=3, help="run of the large set (default 3)")
+    return p

@@ -1,0 +1,94 @@
+"""The servo core driven on a simulated clock by any robot driver, frame source and detector.
+
+Clock: the driver's ticks, one :meth:`~.protocols.RobotDriver.send_velocity` each. At a tick
+at time ``t``, every frame the source will have captured by ``t`` is grabbed and detected; a
+detection lands ``latency`` after its capture, and at the first tick at or after the landing the
+core re-plans; then the core's command is sent. Observers see every frame and every tick (for
+recording), and change nothing.
+"""
+
+from __future__ import annotations
+
+import time
+from collections import deque
+from dataclasses import dataclass, field
+from typing import Callable
+
+import numpy as np
+
+from ..perception.obb import OBB
+from .protocols import Detector, Frame, FrameSource, RobotDriver, RobotState
+from .servo import ServoCore
+
+#: Time (s) within which a capture or a landing counts as at a tick, for float round-off.
+TICK_EPS = 1e-12
+
+
+@dataclass(frozen=True)
+class LoopTiming:
+    """How long to run and how late detections land.
+
+    Attributes:
+        duration: seconds to run; ``round(duration / T_R) + 1`` ticks.
+        latency: seconds from a frame's capture to its detection landing (fixed per run).
+    """
+
+    duration: float
+    latency: float = 0.0
+
+
+@dataclass
+class LoopRecord:
+    """What the loop measured, beside what the observers recorded.
+
+    Attributes:
+        t: tick times (K,), s, as the driver read them.
+        qd_cmd: the command sent at each tick (K, nv), rad/s.
+        detector_seconds: wall time of each detection (F,), s.
+    """
+
+    t: np.ndarray
+    qd_cmd: np.ndarray
+    detector_seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
+
+
+def run_loop(core: ServoCore, driver: RobotDriver, source: FrameSource, detector: Detector, timing: LoopTiming, *,
+             on_frame: Callable[[Frame, OBB | None], None] | None = None,
+             on_tick: Callable[[RobotState, np.ndarray], None] | None = None) -> LoopRecord:
+    """Run ``core`` for ``timing.duration`` seconds of the driver's clock.
+
+    Args:
+        on_frame: called with every frame and its detection.
+        on_tick: called at every tick with the state read and the command about to be sent.
+    """
+    n_ticks = int(round(timing.duration / driver.T_R)) + 1
+    state = driver.read_state()
+    core.start(state.q)
+    t_hist = np.zeros(n_ticks)
+    qd_cmd = np.zeros((n_ticks, state.qd.shape[0]))
+    seconds: list[float] = []
+    pending: deque = deque()
+    for k in range(n_ticks):
+        if k:
+            state = driver.read_state()
+        t = state.t
+        while (t_next := source.next_capture()) is not None and t_next <= t + TICK_EPS:
+            frame = source.grab()
+            if frame is None:
+                break
+            w0 = time.perf_counter()
+            obb = detector.detect_frame(frame)
+            seconds.append(time.perf_counter() - w0)
+            if on_frame is not None:
+                on_frame(frame, obb)
+            pending.append((frame.t_capture + timing.latency, frame.t_capture, obb))
+        while pending and pending[0][0] <= t + TICK_EPS:
+            _, t_capture, obb = pending.popleft()
+            core.on_detection(t_capture, t, state.q, state.qd, obb)
+        qd = core.command(t, state.q, state.qd)
+        if on_tick is not None:
+            on_tick(state, qd)
+        t_hist[k], qd_cmd[k] = t, qd
+        driver.send_velocity(qd)
+    driver.stop()
+    return LoopRecord(t_hist, qd_cmd, np.asarray(seconds))

@@ -1,0 +1,109 @@
+"""Velocity segments: the continuous joint-velocity profiles the limit guard builds.
+
+A segment is followed in local time τ ≥ 0 (s) from the re-plan that started it; it gives the
+state (displacement, velocity, acceleration, jerk) at any τ, so that the next re-plan starts from
+its exact continuous state. Units: rad (m for prismatic joints) and s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Protocol
+
+import numpy as np
+from ruckig import Trajectory
+
+from ..servo.quintic import Quintic
+
+
+class Segment(Protocol):
+    """A joint-velocity profile in local time τ (s) from the start of the segment."""
+
+    def state(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(displacement rad, velocity rad/s, acceleration rad/s², jerk rad/s³), each (n,)."""
+        ...
+
+    def velocity(self, tau: float) -> np.ndarray:
+        """Velocity (n,) rad/s at τ."""
+        ...
+
+    def states(self, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(displacement, velocity, acceleration), each (len(taus), n), at the times ``taus``."""
+        ...
+
+
+def _states_by_loop(segment, taus: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    rows = [segment.state(float(t))[:3] for t in taus]
+    return tuple(np.array([r[i] for r in rows]) for i in range(3))  # type: ignore[return-value]
+
+
+@dataclass(frozen=True)
+class RestSegment:
+    """The arm at rest."""
+
+    n: int
+
+    def state(self, tau: float):
+        z = np.zeros(self.n)
+        return z, z.copy(), z.copy(), z.copy()
+
+    def velocity(self, tau: float) -> np.ndarray:
+        return np.zeros(self.n)
+
+    def states(self, taus: np.ndarray):
+        z = np.zeros((len(taus), self.n))
+        return z, z.copy(), z.copy()
+
+
+@dataclass(frozen=True)
+class QuinticSegment:
+    """A quintic per joint over [0, T], then constant velocity (its end has zero a and j)."""
+
+    quintic: Quintic
+    v_end: np.ndarray
+
+    def state(self, tau: float):
+        T = self.quintic.T
+        if tau <= T:
+            q = self.quintic
+            return q.integral(tau), q(tau), q(tau, 1), q(tau, 2)
+        z = np.zeros_like(self.v_end)
+        return self.quintic.integral(T) + self.v_end * (tau - T), self.v_end.copy(), z, z.copy()
+
+    def velocity(self, tau: float) -> np.ndarray:
+        return self.quintic(tau) if tau <= self.quintic.T else self.v_end.copy()
+
+    def states(self, taus: np.ndarray):
+        q, T = self.quintic, self.quintic.T
+        taus = np.asarray(taus, dtype=float)
+        inside = taus <= T
+        tc = np.minimum(taus, T)
+        disp, vel, acc = q.integral(tc), q(tc), q(tc, 1)
+        after = ~inside
+        if np.any(after):
+            disp[after] = q.integral(T) + np.outer(taus[after] - T, self.v_end)
+            vel[after] = self.v_end
+            acc[after] = 0.0
+        return disp, vel, acc
+
+
+@dataclass
+class RuckigSegment:
+    """A Ruckig trajectory (velocity interface); after its duration, constant velocity.
+
+    Its jerk is reported as 0: Ruckig's binding gives position, velocity and acceleration, and a
+    following quintic may start from any jerk (the limits bound |jerk|, not its rate of change).
+    """
+
+    trajectory: Trajectory
+
+    def state(self, tau: float):
+        p, v, a = self.trajectory.at_time(float(tau))
+        v = np.asarray(v)
+        return np.asarray(p), v, np.asarray(a), np.zeros_like(v)
+
+    def velocity(self, tau: float) -> np.ndarray:
+        return np.asarray(self.trajectory.at_time(float(tau))[1])
+
+    def states(self, taus: np.ndarray):
+        return _states_by_loop(self, taus)

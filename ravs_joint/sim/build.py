@@ -1,0 +1,99 @@
+"""The parts of one simulated run, built from its checked specs.
+
+:func:`build` makes the robot model, the scene placed from the robot's home camera pose, the
+detector, the renderer when the detector needs images, the planner and the servo core. It is the
+only place that turns specs into objects; each part receives what it needs and reads no file.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from ..core import ImageTarget, LoopTiming, ServoCore
+from ..errors import ConfigError
+from ..perception import load_detector
+from ..planning import ImageGoal, ServoFrontEnd, make_planner
+from ..robot import RobotModel
+from .clutter import layout
+from .loop import World
+from .render import Appearance, Renderer, target_sprite
+from .scene import Scene
+from .spec import RunSpec
+
+
+@dataclass
+class Built:
+    """The objects of one run.
+
+    Attributes:
+        spec: the checked configuration.
+        robot: the robot model.
+        world: robot, camera, scene, controller period, tracking, renderer.
+        core: the servo core.
+        detector: the detector.
+        timing: duration and latency.
+    """
+
+    spec: RunSpec
+    robot: RobotModel
+    world: World
+    core: ServoCore
+    detector: Any
+    timing: LoopTiming
+
+    def effective_config(self) -> dict[str, Any]:
+        """The configuration as run: the resolved one with every default filled in and the
+        detector's settings as it applies them (a weights file's recommendations, ``auto``
+        choices), under the dotted keys ``--set`` takes."""
+        spec = self.spec
+        cfg = copy.deepcopy(dict(spec.config))
+        cfg["servo"] = spec.servo.as_config()
+        cfg["planner"] = spec.planner.as_config()
+        cfg["scene"] = spec.scene.as_config()
+        cfg["run"] = spec.run.as_config()
+        cfg["sim"] = {"duration": spec.sim.duration, "T_R": spec.sim.T_R, **spec.sim.tracking.as_config()}
+        cfg["detector"] = {**cfg["detector"], spec.detector.kind: self.detector.settings()}
+        return cfg
+
+
+def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) -> Built:
+    """Construct every part of the run ``spec`` (``render``: draw images even for a detector that
+    needs none, for a video).
+
+    Raises:
+        ConfigError: a value that only the built parts can judge (the object outside the image).
+    """
+    robot = robot or RobotModel.from_config(spec.robot.config)
+    camera, task, ini = spec.camera, spec.task, spec.initial
+    target_px = spec.target_px
+    home = robot.camera_pose(robot.home_q)
+    scene = Scene.place(home, camera, spec.working_distance, target_px, task.phi_target,
+                        (ini.dx_mm / 1000.0, ini.dy_mm / 1000.0, np.deg2rad(ini.dphi_deg)), task.object_size,
+                        task.symmetry_period)
+    if scene.truth_obb(home, camera) is None:
+        raise ConfigError(f"initial error {ini.dx_mm:.1f},{ini.dy_mm:.1f} mm puts the object outside the {camera.name} image")
+    det = spec.detector
+    detector = load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **det.settings)
+    renderer = scene_renderer(spec, scene, home) if (detector.needs_image or render) else None
+    goal = ImageGoal(camera.fx, camera.fy, camera.cx, camera.cy, spec.working_distance, tuple(target_px),
+                     task.phi_target, task.symmetry_period)
+    planner = make_planner(spec.planner, robot.with_own_data(), spec.robot.cartesian, spec.sim.T_R, camera.T_D, goal)
+    core = ServoCore(planner, ServoFrontEnd(spec.servo), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period))
+    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer)
+    return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
+
+
+def scene_renderer(spec: RunSpec, scene: Scene, home) -> Renderer:
+    """The run's rendered scene: its look and (clutter) distractors drawn from the run's seed."""
+    model = spec.task.name
+    target_sprite(model)
+    rng = np.random.default_rng([spec.seed, 7])
+    look = Appearance.random(rng, exposure=spec.exposure)
+    items = []
+    if spec.scene.name == "clutter":
+        items = layout(scene, spec.camera, home, model, rng, n=spec.scene.distractors)
+    return Renderer(scene, model, items, look, seed=int(rng.integers(1 << 30)))

@@ -1,0 +1,209 @@
+"""The configuration of one run, checked once into frozen, typed specs.
+
+:func:`~ravs_joint.sim.resolve.resolve_config` turns command-line style arguments into the nested
+mapping that ``--set`` addresses and run.json prints; :meth:`RunSpec.from_config` checks every
+value of it once, naming the dotted key of a bad one, and every part of the run is built from the
+specs, never from the files again.
+"""
+
+from __future__ import annotations
+
+import copy
+import hashlib
+import json
+from dataclasses import dataclass
+from typing import Any, Mapping
+
+import numpy as np
+
+from ..camera import Camera
+from ..config import Params, at_least, check_keys, integer, mapping, non_negative, number, param, positive
+from ..errors import ConfigError
+from ..perception import DETECTORS
+from ..planning import PlannerSpec, ServoParams, cartesian_limits_from_config
+from ..servo.mapping import CartesianLimits
+from ..servo.task import TaskSpec
+from .robot import Tracking
+
+SCENES = ("normal", "clutter")
+SECTIONS = ("robot", "camera", "task", "scene", "initial", "servo", "planner", "detector", "sim", "run")
+
+
+def _scene_name(value: Any, where: str) -> str:
+    if value not in SCENES:
+        raise ConfigError(f"{where}: unknown scene '{value}' (known: {', '.join(SCENES)})")
+    return str(value)
+
+
+@dataclass(frozen=True)
+class SceneSpec(Params):
+    """Section ``scene``: ``name`` (normal | clutter), ``distractors`` (objects beside the target in
+    clutter), ``exposure`` (s, for motion blur when the camera config gives none)."""
+
+    SECTION = "scene"
+    name: str = param("normal", _scene_name)
+    distractors: int = param(5, at_least(1))
+    exposure: float = param(0.004, non_negative)
+
+
+@dataclass(frozen=True)
+class InitialSpec:
+    """Section ``initial``: the object's offset from the aligned pose, along the camera's home x
+    and y (mm) and about its optical axis (deg); ``set`` and ``index`` name it in a grid."""
+
+    set: str | None
+    index: int
+    dx_mm: float
+    dy_mm: float
+    dphi_deg: float
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], where: str = "initial") -> "InitialSpec":
+        check_keys(mapping(cfg, where), {"set", "index", "dx_mm", "dy_mm", "dphi_deg"}, where)
+        return cls(None if cfg.get("set") is None else str(cfg["set"]), integer(cfg.get("index", 0), f"{where}.index", minimum=0),
+                   *(number(cfg.get(k), f"{where}.{k}") for k in ("dx_mm", "dy_mm", "dphi_deg")))
+
+
+@dataclass(frozen=True)
+class DetectorSpec:
+    """Section ``detector``: ``kind``, ``latency`` (s, capture to landing), ``weights`` (cnn file or
+    None for the task's shipped ones) and the kind's own settings (checked by the detector)."""
+
+    kind: str
+    latency: float
+    weights: str | None
+    settings: Mapping[str, Any]
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], where: str = "detector") -> "DetectorSpec":
+        check_keys(mapping(cfg, where), {"kind", "latency", "weights", *DETECTORS}, where)
+        kind = cfg.get("kind")
+        if kind not in DETECTORS:
+            raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTORS)})")
+        weights = cfg.get("weights")
+        if weights is not None and not isinstance(weights, str):
+            raise ConfigError(f"{where}.weights: expected a file name or null, got {weights!r}")
+        settings = dict(mapping(cfg.get(kind) or {}, f"{where}.{kind}"))
+        return cls(str(kind), non_negative(cfg.get("latency", 0.0), f"{where}.latency"), weights, settings)
+
+
+@dataclass(frozen=True)
+class SimSpec:
+    """Section ``sim``: ``duration`` (s), controller period ``T_R`` (s, the robot's when null) and
+    how the simulated robot tracks its commands."""
+
+    duration: float
+    T_R: float
+    tracking: Tracking
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any], T_D: float, where: str = "sim") -> "SimSpec":
+        check_keys(mapping(cfg, where), {"duration", "T_R", "lag_tau", "dead_ticks"}, where)
+        T_R = positive(cfg.get("T_R"), f"{where}.T_R")
+        if T_R >= T_D:
+            raise ConfigError(f"{where}.T_R {T_R} s must be shorter than the camera's frame period {T_D:.4f} s (T_R << T_D)")
+        tracking = Tracking.from_config({k: cfg[k] for k in ("lag_tau", "dead_ticks") if k in cfg}, where)
+        return cls(positive(cfg.get("duration"), f"{where}.duration"), T_R, tracking)
+
+
+@dataclass(frozen=True)
+class RunCriteria(Params):
+    """Section ``run``: the noise ``seed``, and how a run is judged: converged = within
+    ``converged_mm`` (mm) and ``converged_deg`` (deg) over the last ``settle_window`` seconds."""
+
+    SECTION = "run"
+    seed: int = param(0, at_least(0))
+    converged_mm: float = param(0.5, positive)
+    converged_deg: float = param(0.5, positive)
+    settle_window: float = param(1.0, positive)
+
+
+@dataclass(frozen=True)
+class RobotSpec:
+    """Section ``robot``: its ``name``, the mapping the robot model is built from, and the camera's
+    twist limits (``cartesian``)."""
+
+    name: str
+    config: Mapping[str, Any]
+    cartesian: CartesianLimits
+
+
+@dataclass(frozen=True)
+class RunSpec:
+    """Every section of one run, checked.
+
+    Attributes:
+        config: the resolved configuration as given (the mapping run.json starts from).
+        seed: the run's noise seed (:func:`run_seed`).
+        exposure: the camera's exposure for motion blur (s): the camera config's, else the scene's.
+    """
+
+    config: Mapping[str, Any]
+    robot: RobotSpec
+    camera: Camera
+    task: TaskSpec
+    scene: SceneSpec
+    initial: InitialSpec
+    servo: ServoParams
+    planner: PlannerSpec
+    detector: DetectorSpec
+    sim: SimSpec
+    run: RunCriteria
+    seed: int
+    exposure: float
+
+    @property
+    def target_px(self) -> np.ndarray:
+        """The target pixel ξ (2,) px."""
+        return self.task.target(self.camera.width, self.camera.height)
+
+    @property
+    def working_distance(self) -> float:
+        """Camera to table at home (m), for this run's camera."""
+        return self.task.distance(self.camera.name)
+
+    @classmethod
+    def from_config(cls, cfg: Mapping[str, Any]) -> "RunSpec":
+        """Check every section of a resolved configuration.
+
+        Raises:
+            ConfigError: the first bad value, named by its dotted key.
+        """
+        for section in SECTIONS:
+            mapping(cfg.get(section), section)
+        camera = Camera.from_config(cfg["camera"], "camera")
+        robot = cfg["robot"]
+        spec = cls(copy.deepcopy(dict(cfg)), RobotSpec(str(robot.get("name")), copy.deepcopy(dict(robot)),
+                                                       cartesian_limits_from_config(robot.get("cartesian"))),
+                   camera, TaskSpec.from_config(cfg["task"]), SceneSpec.from_config(cfg["scene"]),
+                   InitialSpec.from_config(cfg["initial"]), ServoParams.from_config(cfg["servo"]),
+                   PlannerSpec.from_config(cfg["planner"]), DetectorSpec.from_config(cfg["detector"]),
+                   SimSpec.from_config(cfg["sim"], camera.T_D), RunCriteria.from_config(cfg["run"]), run_seed(cfg),
+                   non_negative(cfg["camera"].get("exposure", cfg["scene"].get("exposure", 0.004)), "camera.exposure"))
+        spec.task.distance(camera.name)   # a distance for this camera, or a clear error now
+        return spec
+
+
+def run_seed(cfg: Mapping[str, Any]) -> int:
+    """The noise seed of a run: from ``run.seed`` and the run's place in the grid (set, index), so
+    the runs of a set are independent draws and the same seed reproduces the same run."""
+    ini = cfg["initial"]
+    set_id = {"small": 1, "large": 2}.get(ini.get("set"), 0)
+    seed = integer(cfg["run"].get("seed", 0), "run.seed", minimum=0)
+    return int(np.random.SeedSequence([seed, set_id, integer(ini.get("index", 0), "initial.index", minimum=0)]).generate_state(1)[0])
+
+
+def json_default(obj: Any) -> Any:
+    """JSON for numpy values (arrays as lists)."""
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, (np.floating, np.integer)):
+        return obj.item()
+    raise TypeError(f"not JSON serializable: {type(obj).__name__}")
+
+
+def config_digest(cfg: Mapping[str, Any]) -> str:
+    """A digest of a resolved configuration as requested (before any effective value is filled
+    in): two runs with the same digest were asked for the same thing."""
+    text = json.dumps(cfg, sort_keys=True, default=json_default)
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
