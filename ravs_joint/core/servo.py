@@ -10,7 +10,9 @@ the simulated loop (:mod:`.loop`), a test with a hand-written robot, or a real-t
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
+from typing import Callable
 
 import numpy as np
 
@@ -36,6 +38,51 @@ class ImageTarget:
     period: float = float(np.pi)
 
 
+Interpolate = Callable[[np.ndarray, np.ndarray, float], np.ndarray]
+
+
+def _blend(q0: np.ndarray, q1: np.ndarray, s: float) -> np.ndarray:
+    return q0 + (q1 - q0) * s
+
+
+class StateHistory:
+    """The configurations seen at the last ticks, to know where the camera was at a capture time.
+
+    Args:
+        horizon: how far back to keep (s).
+        interpolate: ``(q0, q1, s) -> q`` between two configurations (nq,), ``s`` in [0, 1]; the
+            robot's own (``RobotModel.integrate`` of ``difference``) for continuous joints,
+            linear by default.
+    """
+
+    def __init__(self, horizon: float = 1.0, interpolate: Interpolate = _blend) -> None:
+        self.horizon = float(horizon)
+        self.interpolate = interpolate
+        self._samples: deque[tuple[float, np.ndarray]] = deque()
+
+    def push(self, t: float, q: np.ndarray) -> None:
+        """Record configuration ``q`` (nq,) at time ``t`` (s); times must not decrease (a second
+        sample at the same time is ignored)."""
+        if self._samples and self._samples[-1][0] >= t:
+            return
+        self._samples.append((float(t), np.array(q, dtype=float)))
+        while self._samples and self._samples[0][0] < t - self.horizon:
+            self._samples.popleft()
+
+    def at(self, t: float) -> np.ndarray | None:
+        """The configuration at ``t`` (s), interpolated between the samples around it; the newest
+        one for a later time; None when ``t`` is older than every sample kept."""
+        samples = self._samples
+        if not samples or t < samples[0][0]:
+            return None
+        if t >= samples[-1][0]:
+            return samples[-1][1]
+        for (t0, q0), (t1, q1) in zip(reversed(list(samples)[:-1]), reversed(samples)):
+            if t0 <= t:
+                return q0 if t1 == t0 else self.interpolate(q0, q1, (t - t0) / (t1 - t0))
+        return None  # pragma: no cover - t >= samples[0][0] is always bracketed
+
+
 class ServoCore:
     """Front end, planner, statuses and event log of one servo session.
 
@@ -43,6 +90,7 @@ class ServoCore:
         planner: any :class:`~ravs_joint.planning.base.Planner`.
         frontend: normalization and filter of the paper's pipeline.
         target: the image goal.
+        history: where the configurations of the last ticks are kept (for ``q_capture``).
 
     Attributes:
         events: the timed status events.
@@ -52,8 +100,10 @@ class ServoCore:
         replans: how many re-plans were made.
     """
 
-    def __init__(self, planner: Planner, frontend: ServoFrontEnd, target: ImageTarget) -> None:
+    def __init__(self, planner: Planner, frontend: ServoFrontEnd, target: ImageTarget,
+                 history: StateHistory | None = None) -> None:
         self.planner = planner
+        self.history = history or StateHistory()
         self.frontend = frontend
         self.target = target
         self._xi = np.asarray(target.target_px, dtype=float).reshape(2)
@@ -83,7 +133,8 @@ class ServoCore:
         t = self.target
         err = None if obb is None else image_errors(obb.center, obb.angle, self._xi, t.phi_target, t.period)
         r_nf, phi_nf, aligned = self.frontend.update(err)
-        result = self.planner.replan(ReplanInput(t_now, q, qd, r_nf, phi_nf, obb, t_capture))
+        self.history.push(t_now, q)
+        result = self.planner.replan(ReplanInput(t_now, q, qd, r_nf, phi_nf, obb, t_capture, self.history.at(t_capture)))
         statuses = set(result.statuses)
         if obb is None:
             statuses.add(Status.DETECTION_LOST)
@@ -99,4 +150,5 @@ class ServoCore:
     def command(self, t: float, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
         """Joint velocities (nv,) rad/s to send at tick time ``t`` (s), at configuration ``q`` (nq,)
         with measured velocities ``qd`` (nv,)."""
+        self.history.push(t, q)
         return np.asarray(self.planner.command(t, q), dtype=float)

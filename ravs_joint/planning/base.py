@@ -65,12 +65,13 @@ class GuardParams(Params):
 @dataclass(frozen=True)
 class IBVSParams(Params):
     """IBVS planner's adaptive gain (section ``planner.ibvs``), ViSP's ``vpAdaptiveGain``:
-    ``λ(‖e‖) = (λ0 − λ∞) exp(−λ'0 ‖e‖ / (λ0 − λ∞)) + λ∞`` (1/s; ‖e‖ in normalized image units).
+    ``λ(x) = (λ0 − λ∞) exp(−λ'0 x / (λ0 − λ∞)) + λ∞`` (1/s) of ``x = ‖L⁺ e‖∞``, the infinity
+    norm of the velocity-space error (m for v_x, v_y, rad for ω_z), as vpServo takes it.
 
     Attributes:
-        lambda_0: gain at ‖e‖ = 0 (1/s).
-        lambda_inf: gain as ‖e‖ → ∞ (1/s), ``0 < λ∞ ≤ λ0``.
-        slope_0: λ'0, minus the slope of λ at ‖e‖ = 0 (1/s per unit of ‖e‖).
+        lambda_0: gain at x = 0 (1/s).
+        lambda_inf: gain as x → ∞ (1/s), ``0 < λ∞ ≤ λ0``.
+        slope_0: λ'0, minus the slope of λ at x = 0 (1/s per m or rad of x).
     """
 
     SECTION = "planner.ibvs"
@@ -82,6 +83,33 @@ class IBVSParams(Params):
         if self.lambda_inf > self.lambda_0:
             raise ConfigError(f"{self.SECTION}.lambda_inf: must not exceed {self.SECTION}.lambda_0 "
                               f"({self.lambda_0:g}), got {self.lambda_inf:g}")
+
+
+@dataclass(frozen=True)
+class PositionParams(Params):
+    """Section ``planner.position`` of the position-aware planner.
+
+    Attributes:
+        goal_window: the last detections whose goals are averaged (the target is static: the more,
+            the less noise; a window bounds how long an old view counts).
+        replan_mm: a goal that moved less than this (mm) from the one followed is not re-planned.
+        replan_deg: likewise for its turn (deg).
+        defer_mm: a goal that moved less than this (mm) while the arm is still moving is re-planned
+            only once it has arrived, from rest.
+        defer_deg: likewise for its turn (deg).
+        ik_iterations: Newton steps of the inverse kinematics at most.
+        ik_tolerance: pose error (m, rad) at which the inverse kinematics stops.
+    """
+
+    SECTION = "planner.position"
+    goal_window: int = param(300, at_least(1))
+    replan_mm: float = param(0.02, non_negative)
+    replan_deg: float = param(0.01, non_negative)
+    defer_mm: float = param(0.5, non_negative)
+    defer_deg: float = param(0.2, non_negative)
+    ik_iterations: int = param(10, at_least(1))
+    ik_tolerance: float = param(1e-8, positive)
+
 
 
 def _planner_name(value: Any, where: str) -> str:
@@ -99,6 +127,7 @@ class PlannerSpec(Params):
     diffik: DiffIKParams = param(DiffIKParams(), DiffIKParams.from_config)
     guard: GuardParams = param(GuardParams(), GuardParams.from_config)
     ibvs: IBVSParams = param(IBVSParams(), IBVSParams.from_config)
+    position: PositionParams = param(PositionParams(), PositionParams.from_config)
 
 
 def cartesian_limits_from_config(cfg: Mapping[str, Any], where: str = "robot.cartesian") -> CartesianLimits:
@@ -127,6 +156,8 @@ class ReplanInput:
         detection: the raw OBB of this frame (None when lost), for planners that servo on image
             features (ibvs); the others ignore it.
         t_capture: when the frame was captured (s), ``t − t_capture`` its latency.
+        q_capture: the configuration (nq,) at ``t_capture``, from the states the core has seen
+            (None when it has none that old): where the camera was when it took the frame.
     """
 
     t: float
@@ -136,6 +167,7 @@ class ReplanInput:
     phi_nf: float
     detection: Any = None
     t_capture: float | None = None
+    q_capture: np.ndarray | None = None
 
 
 @dataclass

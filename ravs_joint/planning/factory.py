@@ -17,8 +17,9 @@ from .base import Planner, PlannerSpec
 from .cartesian import CartesianPlanner
 from .ibvs import IBVSPlanner
 from .joint import JointPlanner
+from .joint_position import JointPositionPlanner
 
-PLANNERS = ("joint", "cartesian", "ibvs")
+PLANNERS = ("joint", "cartesian", "ibvs", "joint-position")
 
 
 @dataclass(frozen=True)
@@ -52,7 +53,7 @@ def make_planner(spec: PlannerSpec, robot: RobotModel, cartesian: CartesianLimit
         robot: the servoed robot.
         cartesian: the camera's twist limits.
         T_R, T_D: controller and detection periods (s).
-        goal: the camera and the image goal; needed by ``ibvs`` only.
+        goal: the camera and the image goal; needed by ``ibvs`` and ``joint-position``.
 
     Raises:
         ConfigError: an unknown planner name.
@@ -66,4 +67,8 @@ def make_planner(spec: PlannerSpec, robot: RobotModel, cartesian: CartesianLimit
         if goal is None:
             raise TypeError("make_planner: the ibvs planner needs goal= (camera intrinsics, depth, target)")
         return IBVSPlanner(robot, cartesian, T_R, T_D, spec.diffik, spec.ibvs, goal)
+    if spec.name == "joint-position":
+        if goal is None:
+            raise TypeError("make_planner: the joint-position planner needs goal= (camera intrinsics, depth, target)")
+        return JointPositionPlanner(robot, cartesian, T_R, T_D, spec.diffik, spec.guard, spec.position, goal)
     raise ConfigError(f"--planner: unknown planner '{spec.name}' (known: {', '.join(PLANNERS)})")

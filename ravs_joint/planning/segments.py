@@ -107,3 +107,48 @@ class RuckigSegment:
 
     def states(self, taus: np.ndarray):
         return _states_by_loop(self, taus)
+
+
+@dataclass
+class LineSegment:
+    """Motion along one joint-space direction: ``u · s(τ)``, with ``s`` a 1-D Ruckig trajectory.
+
+    Attributes:
+        trajectory: the 1-D profile of ``s`` (rad along the unit direction ``u``).
+        u: the unit direction (n,).
+    """
+
+    trajectory: Trajectory
+    u: np.ndarray
+
+    def state(self, tau: float):
+        p, v, a = (float(x[0]) for x in self.trajectory.at_time(float(tau)))
+        if tau >= self.trajectory.duration:   # arrived: exactly at rest, not Ruckig's round-off
+            v = a = 0.0
+        return self.u * p, self.u * v, self.u * a, np.zeros_like(self.u)
+
+    def velocity(self, tau: float) -> np.ndarray:
+        if tau >= self.trajectory.duration:
+            return np.zeros_like(self.u)
+        return self.u * float(self.trajectory.at_time(float(tau))[1][0])
+
+    def states(self, taus: np.ndarray):
+        return _states_by_loop(self, taus)
+
+
+@dataclass
+class SumSegment:
+    """Two segments followed at once (their displacements, velocities and accelerations add)."""
+
+    first: Segment
+    second: Segment
+
+    def state(self, tau: float):
+        a, b = self.first.state(tau), self.second.state(tau)
+        return tuple(x + y for x, y in zip(a, b))
+
+    def velocity(self, tau: float) -> np.ndarray:
+        return self.first.velocity(tau) + self.second.velocity(tau)
+
+    def states(self, taus: np.ndarray):
+        return _states_by_loop(self, taus)

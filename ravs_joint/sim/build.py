@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..core import ImageTarget, LoopTiming, ServoCore
+from ..core.servo import StateHistory
 from ..errors import ConfigError
 from ..perception import load_detector
 from ..planning import ImageGoal, ServoFrontEnd, make_planner
@@ -82,7 +83,9 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     goal = ImageGoal(camera.fx, camera.fy, camera.cx, camera.cy, spec.working_distance, tuple(target_px),
                      task.phi_target, task.symmetry_period)
     planner = make_planner(spec.planner, robot.with_own_data(), spec.robot.cartesian, spec.sim.T_R, camera.T_D, goal)
-    core = ServoCore(planner, ServoFrontEnd(spec.servo), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period))
+    history = StateHistory(interpolate=lambda q0, q1, s: robot.integrate(q0, robot.difference(q0, q1) * s))
+    core = ServoCore(planner, ServoFrontEnd(spec.servo), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period),
+                     history)
     world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer)
     return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
 

@@ -1,0 +1,358 @@
+"""The position-aware joint planner: each detection gives a goal pose; Ruckig plans to it in joints.
+
+Per detection:
+
+1. **The goal, latency compensated.** The box is seen from the camera pose at the frame's
+   capture (the configuration the servo core kept for that time), so the goal camera pose in
+   the base frame (:mod:`.position`) does not depend on how long detection took or how far the
+   arm moved since. The target is static: the goals of the last ``goal_window`` detections are
+   averaged, which removes detection noise without lag.
+2. **Re-plan only when the goal moved** by more than ``replan_mm`` / ``replan_deg`` from the one
+   being followed (a noise-aware final approach: at rest the arm stays at rest, no chatter).
+3. **Inverse kinematics** (damped Newton on the camera pose, from the current configuration)
+   gives the joint goal, clipped ``position_margin`` inside the position limits.
+4. **Ruckig, position interface**, from the exact state (position, velocity, acceleration) of
+   the trajectory being followed to the joint goal at rest, phase-synchronized where it can be
+   (a straight line in joint space), within each joint's velocity, acceleration and jerk limits
+   and within the camera's Cartesian limits: along the motion's direction ``u`` (nv,) the
+   camera's linear and angular speed is ``‖J_v u‖ ṡ`` and ``‖J_ω u‖ ṡ``, so each joint's limits are
+   capped at ``ṡ_max |u_i|`` with ``ṡ_max = min(v_max / ‖J_v u‖, ω_max / ‖J_ω u‖)`` (likewise for
+   acceleration and jerk; the change of J along the way is the slack).
+
+If the trajectory would pass a position limit, the arm brakes instead (``JOINT_LIMIT``); near a
+singularity the inverse kinematics is damped (``SINGULARITY``); an unreachable goal keeps the
+trajectory being followed (``PLAN_FAILED``).
+"""
+
+from __future__ import annotations
+
+from collections import deque
+import numpy as np
+import pinocchio as pin
+from ruckig import ControlInterface, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
+
+from ..camera import Camera
+from ..robot import RobotModel
+from ..servo.mapping import CartesianLimits
+from .base import DiffIKParams, GuardParams, PositionParams, ReplanInput, ReplanResult
+from .diffik import damped_pinv
+from .guard import PLAN_SLACK, LimitGuard
+from .position import camera_turn, goal_from_detection, goal_pose
+from .segments import LineSegment, RestSegment, RuckigSegment, Segment, SumSegment
+from .status import Status
+
+#: Share of the Cartesian limits the joint limits are capped to (room for J changing on the way).
+CARTESIAN_SHARE = 0.98
+#: Share of every limit given to braking what the current motion has across the new direction.
+RESIDUAL_SHARE = 0.1
+#: Above this share of the current motion across the new direction, one multi-joint trajectory is planned.
+CROSS_SHARE = 0.2
+
+
+class _Absolute(RuckigSegment):
+    """A position-interface Ruckig trajectory as a segment: displacements from its start ``origin``."""
+
+    def __init__(self, trajectory: Trajectory, origin: np.ndarray) -> None:
+        super().__init__(trajectory)
+        self.origin = origin
+
+    def state(self, tau: float):
+        p, v, a, j = super().state(tau)
+        if tau >= self.trajectory.duration:   # arrived: exactly at rest
+            v, a = np.zeros_like(v), np.zeros_like(a)
+        return p - self.origin, v, a, j
+
+    def velocity(self, tau: float) -> np.ndarray:
+        return self.state(tau)[1]
+
+
+def cartesian_caps(J: np.ndarray, u: np.ndarray, linear: float, angular: float) -> np.ndarray:
+    """Per-joint caps (nv,) so that moving along ``u`` (nv,) with ``|x_i| ≤ cap_i`` keeps the camera's
+    linear and angular rate (``J`` (6, nv) times the joint rate) within ``linear`` and ``angular``."""
+    norm_u = float(np.max(np.abs(u)))
+    if norm_u == 0.0:
+        return np.full(u.shape, np.inf)
+    u = u / norm_u
+    gains = (float(np.linalg.norm(J[:3] @ u)), float(np.linalg.norm(J[3:] @ u)))
+    s_max = min(lim / g if g > 0 else np.inf for lim, g in zip((linear, angular), gains))
+    return s_max * np.abs(u)
+
+
+def _code_of(exc: ValueError) -> int:
+    """Ruckig's result code from ``ValueError: -101 is not a valid Result``."""
+    head = str(exc).split()[0] if str(exc) else ""
+    return int(head) if head.lstrip("-").isdigit() else int(Result.Error)
+
+
+class JointPositionPlanner:
+    """Position-aware planner in joint space (the module docstring).
+
+    Args:
+        robot: the servoed robot (its limits are enforced).
+        cartesian: the camera's limits (all six kept).
+        T_R, T_D: controller and detection periods (s).
+        diffik: damping of the inverse kinematics.
+        guard: position margin (rad).
+        params: goal averaging, re-plan threshold, inverse kinematics.
+        goal: the camera intrinsics and the image goal (an ``ImageGoal``).
+    """
+
+    name = "joint-position"
+
+    def __init__(self, robot: RobotModel, cartesian: CartesianLimits, T_R: float, T_D: float, diffik: DiffIKParams,
+                 guard: GuardParams, params: PositionParams, goal) -> None:
+        self.robot, self.cartesian, self.diffik, self.params = robot, cartesian, diffik, params
+        self.T_R, self.T_D = float(T_R), float(T_D)
+        self.camera = Camera(1, 1, goal.fx, goal.fy, goal.cx, goal.cy, 1.0 / T_D)
+        self.depth = float(goal.depth)
+        self.target_px = np.asarray(goal.target_px, dtype=float)
+        self.phi_target, self.period = float(goal.phi_target), float(goal.period)
+        lim = robot.limits
+        self.vmax, self.amax, self.jmax = (x * (1.0 - PLAN_SLACK) for x in (lim.velocity, lim.acceleration, lim.jerk))
+        self.lo = np.where(lim.continuous, -np.inf, lim.lower + guard.position_margin)
+        self.hi = np.where(lim.continuous, np.inf, lim.upper - guard.position_margin)
+        self._stopper = LimitGuard(lim, T_R, T_D, guard.position_margin, guard.extra_ticks)
+        self._otg = Ruckig(robot.nv)
+        self._otg1 = Ruckig(1)
+        self.start(robot.home_q)
+
+    # ------------------------------------------------------------------ state
+    def start(self, q: np.ndarray) -> None:
+        """Begin at rest at ``q`` (nq,); its camera height and tilt are held, its optical axis is the table normal."""
+        self.reference = self.robot.camera_pose(q)
+        self.origin = self.reference.translation + self.depth * self.reference.rotation[:, 2]
+        self._goals: deque = deque(maxlen=self.params.goal_window)
+        self._segment: Segment = RestSegment(self.robot.nv)
+        self._t0 = 0.0
+        self._start_angles = self.robot.angles_from_q(q)
+        self._planned: tuple[np.ndarray, float] | None = None
+        self._t_end = 0.0
+
+    def command(self, t: float, q: np.ndarray) -> np.ndarray:
+        """Joint velocities (nv,) rad/s at tick time ``t`` (s): the trajectory sampled."""
+        return self._segment.velocity(t - self._t0)
+
+    # ------------------------------------------------------------------ re-plan
+    def replan(self, inp: ReplanInput) -> ReplanResult:
+        """Update the goal from ``inp.detection`` seen at ``inp.q_capture`` and re-plan if it moved."""
+        out = ReplanResult()
+        if inp.detection is not None:
+            self._add_goal(inp)
+        if not self._goals:
+            return out
+        positions, turns = np.array([g[0] for g in self._goals]), np.array([g[1] for g in self._goals])
+        position, psi = positions.mean(axis=0), float(turns.mean())
+        if self._planned is not None:
+            n = len(self._goals)
+            # the mean's own noise: a goal that moved less than 3 standard errors has not moved
+            tol_p = max(self.params.replan_mm * 1e-3, 3.0 * float(np.linalg.norm(positions.std(axis=0))) / np.sqrt(n))
+            tol_psi = max(np.radians(self.params.replan_deg), 3.0 * float(turns.std()) / np.sqrt(n))
+            shift, turn = float(np.linalg.norm(position - self._planned[0])), abs(psi - self._planned[1])
+            if shift <= tol_p and turn <= tol_psi:
+                return out
+            # a small correction waits for the arm to arrive, then starts from rest (a straight line)
+            if inp.t < self._t_end and shift <= 1e-3 * self.params.defer_mm and turn <= np.radians(self.params.defer_deg):
+                return out
+        self._plan(inp, position, psi, out)
+        return out
+
+    def _add_goal(self, inp: ReplanInput) -> None:
+        q_c = inp.q_capture if inp.q_capture is not None else inp.q
+        capture = self.robot.camera_pose(q_c)
+        turn_now = camera_turn(self.robot.camera_pose(inp.q).rotation, self.reference.rotation)
+        try:
+            goal = goal_from_detection(capture, self.camera, inp.detection.center, inp.detection.angle, self.reference,
+                                       self.origin, self.target_px, self.phi_target, self.period, turn_now)
+        except ValueError:
+            return
+        if self._goals:   # goals of one static target: keep the turns on one branch of the period
+            ref = self._goals[-1][1]
+            goal = (goal[0], ref + float(np.remainder(goal[1] - ref + self.period / 2, self.period) - self.period / 2))
+        self._goals.append(goal)
+
+    def _plan(self, inp: ReplanInput, position: np.ndarray, psi: float, out: ReplanResult) -> None:
+        q_goal, sigma_min, ok = self._inverse_kinematics(inp.q, goal_pose(position, psi, self.reference))
+        if sigma_min < self.diffik.epsilon:
+            out.statuses.add(Status.SINGULARITY)
+            out.details[Status.SINGULARITY] = f"sigma_min {sigma_min:.4g} < {self.diffik.epsilon:g}: damped"
+        if not ok:
+            out.statuses.add(Status.PLAN_FAILED)
+            out.details[Status.PLAN_FAILED] = "the goal pose is out of reach: the trajectory being followed continues"
+            return
+        tau = inp.t - self._t0
+        _, v0, a0, _ = self._segment.state(tau)
+        angles = self.robot.angles_from_q(inp.q)
+        lo, hi = np.minimum(self.lo, angles), np.maximum(self.hi, angles)   # inside a margin: stay, not deeper
+        wanted = angles + self.robot.difference(inp.q, q_goal)
+        goal = np.clip(wanted, lo, hi)
+        if np.any(goal != wanted):
+            out.statuses.add(Status.JOINT_LIMIT)
+            out.details[Status.JOINT_LIMIT] = "goal clipped inside the position limits"
+        seg, code, (low, high) = self._trajectory(inp.q, angles, v0, a0, goal)
+        out.ruckig_result = code
+        if seg is None:
+            out.statuses.add(Status.PLAN_FAILED)
+            out.details[Status.PLAN_FAILED] = f"Ruckig could not plan (result {code}): the trajectory being followed continues"
+            return
+        if np.any(low < lo - 1e-9) or np.any(high > hi + 1e-9):
+            brake = self._stopper.brake(v0, a0)
+            if brake is not None:
+                self._segment, self._t0 = brake, inp.t
+            out.statuses.add(Status.JOINT_LIMIT)
+            out.details[Status.JOINT_LIMIT] = "braking: the trajectory would pass a position limit"
+            return
+        self._segment, self._t0 = seg, inp.t
+        self._t_end = inp.t + _duration(seg)
+        self._planned = (position, psi)
+
+    def _inverse_kinematics(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, float, bool]:
+        """Damped Newton on the camera pose from ``q`` (nq,): ``(q_goal, σ_min at q, converged)``."""
+        p = self.diffik
+        q_i = np.array(q, dtype=float)
+        sigma0 = None
+        for _ in range(self.params.ik_iterations):
+            pose, J = self.robot.camera_pose_and_jacobian(q_i)
+            err = pin.log6(pose.actInv(target)).vector
+            inv = damped_pinv(J, p.epsilon, p.lambda_max, np.asarray(p.weights))
+            sigma0 = inv.sigma_min if sigma0 is None else sigma0
+            if np.max(np.abs(err)) <= self.params.ik_tolerance:
+                return q_i, sigma0, True
+            q_i = self.robot.integrate(q_i, inv.pinv @ err)
+        pose = self.robot.camera_pose(q_i)
+        err = pin.log6(pose.actInv(target)).vector
+        return q_i, float(sigma0), bool(np.max(np.abs(err)) <= max(1e-6, 1e3 * self.params.ik_tolerance))
+
+    def _trajectory(self, q: np.ndarray, angles: np.ndarray, v0: np.ndarray, a0: np.ndarray,
+                    goal: np.ndarray) -> tuple[Segment | None, int | None, tuple[np.ndarray, np.ndarray]]:
+        """The segment from ``(angles, v0, a0)`` to ``goal`` at rest (nv,): a straight line in joint
+        space (a 1-D Ruckig position profile along ``u``, the unit direction to the goal) plus the
+        braking of what the current velocity and acceleration have across ``u``; the line gets
+        ``1 − RESIDUAL_SHARE`` of every joint limit and every Cartesian cap, the braking the rest, so
+        their sum keeps both limit sets. Returns the segment (None if Ruckig cannot plan), Ruckig's
+        code, and the lowest and highest joint positions (nv,) on the way."""
+        J = self.robot.camera_jacobian(q)
+        delta = goal - angles
+        dist = float(np.linalg.norm(delta))
+        u = delta / dist if dist > 1e-12 else np.zeros_like(delta)
+        along_v, along_a = float(u @ v0), float(u @ a0)
+        share = 1.0 - RESIDUAL_SHARE
+        line, code = None, None
+        lo = hi = np.zeros_like(delta)
+        if dist > 1e-12:
+            limits = [share * self._line_limit(J, u, joint, lin, ang) for joint, lin, ang in self._limit_sets()]
+            limits[1] = max(limits[1], abs(along_a) * (1 + 1e-9))     # a start above the share: Ruckig's brake handles it
+            traj, code = _ruckig_1d(self._otg1, (0.0, along_v, along_a), dist, limits)
+            if traj is None:
+                return None, code, (lo, hi)
+            ext = traj.position_extrema[0]
+            line = LineSegment(traj, u)
+            lo, hi = np.minimum(u * ext.min, u * ext.max), np.maximum(u * ext.min, u * ext.max)
+        v_perp, a_perp = v0 - along_v * u, a0 - along_a * u
+        if np.linalg.norm(v_perp) > CROSS_SHARE * np.linalg.norm(v0) or np.linalg.norm(a_perp) > CROSS_SHARE * np.linalg.norm(a0):
+            return self._joint_trajectory(J, angles, v0, a0, goal)
+        if max(np.max(np.abs(v_perp)), np.max(np.abs(a_perp))) <= 1e-12:
+            return (line or RestSegment(self.robot.nv)), code, (angles + lo, angles + hi)
+        brake, code2 = self._brake_across(J, v_perp, a_perp)
+        if brake is None:
+            return None, code2, (lo, hi)
+        ext = brake.position_extrema
+        lo = lo + np.array([e.min for e in ext])
+        hi = hi + np.array([e.max for e in ext])
+        seg = RuckigSegment(brake) if line is None else SumSegment(line, RuckigSegment(brake))
+        return seg, code if code is not None else code2, (angles + lo, angles + hi)
+
+    def _joint_trajectory(self, J: np.ndarray, angles: np.ndarray, v0: np.ndarray, a0: np.ndarray,
+                          goal: np.ndarray) -> tuple[Segment | None, int | None, tuple[np.ndarray, np.ndarray]]:
+        """A multi-DoF Ruckig position trajectory to ``goal`` when the motion turns sharply (a goal
+        update near the end): each joint within its limits and the Cartesian caps along the blend
+        of the way to the goal and the current motion."""
+        u = (goal - angles) + v0 * self.T_D + 0.5 * a0 * self.T_D ** 2
+        inp = InputParameter(self.robot.nv)
+        inp.control_interface = ControlInterface.Position
+        inp.current_position, inp.current_velocity, inp.current_acceleration = angles, v0, a0
+        inp.target_position, inp.target_velocity, inp.target_acceleration = goal, np.zeros_like(goal), np.zeros_like(goal)
+        caps = [np.maximum(np.minimum(joint, cartesian_caps(J, u, CARTESIAN_SHARE * lin, CARTESIAN_SHARE * ang)), floor)
+                for (joint, lin, ang), floor in zip(self._limit_sets(), (np.abs(v0), np.abs(a0) * (1 + 1e-9), 1e-6 * self.jmax))]
+        inp.max_velocity, inp.max_acceleration, inp.max_jerk = caps
+        code = None
+        for sync in (Synchronization.Phase, Synchronization.Time, Synchronization.No):
+            inp.synchronization = sync
+            traj = Trajectory(self.robot.nv)
+            try:
+                code = int(self._otg.calculate(inp, traj))
+            except RuckigError:
+                code = int(Result.Error)
+                continue
+            except ValueError as exc:
+                code = _code_of(exc)
+                continue
+            if code in (int(Result.Working), int(Result.Finished)):
+                ext = traj.position_extrema
+                low, high = np.array([e.min for e in ext]), np.array([e.max for e in ext])
+                return _Absolute(traj, angles), code, (low, high)
+        return None, code, (angles, angles)
+
+    def _limit_sets(self):
+        c = self.cartesian
+        return ((self.vmax, c.v_max, c.w_max), (self.amax, c.a_max, c.alpha_max), (self.jmax, c.j_max, c.zeta_max))
+
+    @staticmethod
+    def _line_limit(J: np.ndarray, u: np.ndarray, joint: np.ndarray, linear: float, angular: float) -> float:
+        """The largest rate of ``s`` along the unit direction ``u`` (nv,) that keeps every joint within
+        ``joint`` (nv,) and the camera within ``linear``, ``angular`` (``J`` (6, nv))."""
+        moving = np.abs(u) > 1e-12
+        rate = float(np.min(joint[moving] / np.abs(u[moving])))
+        for lim, g in ((linear, np.linalg.norm(J[:3] @ u)), (angular, np.linalg.norm(J[3:] @ u))):
+            if g > 0:
+                rate = min(rate, CARTESIAN_SHARE * lim / float(g))
+        return rate
+
+    def _brake_across(self, J: np.ndarray, v: np.ndarray, a: np.ndarray) -> tuple[Trajectory | None, int | None]:
+        """Ruckig's velocity-interface stop of ``(v, a)`` (nv,), each joint within ``RESIDUAL_SHARE``
+        of its limits and of the Cartesian caps along the motion being stopped."""
+        k = RESIDUAL_SHARE * CARTESIAN_SHARE
+        u = v if np.any(v) else a
+        inp = InputParameter(self.robot.nv)
+        inp.control_interface = ControlInterface.Velocity
+        inp.synchronization = Synchronization.No
+        inp.current_position, inp.current_velocity, inp.current_acceleration = np.zeros_like(v), v, a
+        inp.target_velocity, inp.target_acceleration = np.zeros_like(v), np.zeros_like(v)
+        inp.max_velocity = np.maximum(RESIDUAL_SHARE * self.vmax, np.abs(v))
+        caps_a = np.minimum(RESIDUAL_SHARE * self.amax, cartesian_caps(J, u, k * self.cartesian.a_max, k * self.cartesian.alpha_max))
+        inp.max_acceleration = np.maximum(np.maximum(caps_a, 1e-6 * self.amax), np.abs(a) * (1 + 1e-9))
+        caps_j = np.minimum(RESIDUAL_SHARE * self.jmax, cartesian_caps(J, u, k * self.cartesian.j_max, k * self.cartesian.zeta_max))
+        inp.max_jerk = np.maximum(caps_j, 1e-6 * self.jmax)
+        traj = Trajectory(self.robot.nv)
+        try:
+            code = int(self._otg.calculate(inp, traj))
+        except RuckigError:
+            return None, int(Result.Error)
+        except ValueError as exc:
+            return None, _code_of(exc)
+        return (traj, code) if code in (int(Result.Working), int(Result.Finished)) else (None, code)
+
+
+def _duration(seg: Segment) -> float:
+    """How long a segment moves (s)."""
+    if isinstance(seg, SumSegment):
+        return max(_duration(seg.first), _duration(seg.second))
+    traj = getattr(seg, "trajectory", None)
+    return float(traj.duration) if traj is not None else 0.0
+
+
+def _ruckig_1d(otg: Ruckig, start: tuple[float, float, float], target: float,
+               limits: list[float]) -> tuple[Trajectory | None, int | None]:
+    """A 1-D Ruckig position trajectory from ``start`` (s, ṡ, s̈) to ``target`` at rest within
+    ``limits`` (velocity, acceleration, jerk)."""
+    inp = InputParameter(1)
+    inp.current_position, inp.current_velocity, inp.current_acceleration = [start[0]], [start[1]], [start[2]]
+    inp.target_position, inp.target_velocity, inp.target_acceleration = [target], [0.0], [0.0]
+    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [limits[0]], [limits[1]], [limits[2]]
+    traj = Trajectory(1)
+    try:
+        code = int(otg.calculate(inp, traj))
+    except RuckigError:
+        return None, int(Result.Error)
+    except ValueError as exc:
+        return None, _code_of(exc)
+    return (traj, code) if code in (int(Result.Working), int(Result.Finished)) else (None, code)

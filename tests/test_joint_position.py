@@ -1,0 +1,75 @@
+"""The position-aware joint planner (`--planner joint-position`): fast and within both limit sets."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from ravs_joint.planning import RATIO_TOLERANCE
+from ravs_joint.sim.run import resolve_config, run_servo
+
+LIMIT = 1.0 + RATIO_TOLERANCE
+
+
+def _fast(v: float) -> list[str]:
+    """The UR5e's Cartesian limits scaled from v_max as a user would set them."""
+    return [f"robot.cartesian.v_max={v}", f"robot.cartesian.a_max={10 * v}", f"robot.cartesian.j_max={200 * v}",
+            f"robot.cartesian.w_max={min(3.0, 10 * v)}", f"robot.cartesian.alpha_max={min(30.0, 100 * v)}",
+            f"robot.cartesian.zeta_max={min(600.0, 2000 * v)}"]
+
+
+def _run(initial: str, v: float = 0.3, duration: float = 4.0, extra=(), robot="ur5e"):
+    cfg = resolve_config(robot=robot, planner="joint-position", initial=initial, duration=duration,
+                         overrides=[*_fast(v), *extra])
+    return run_servo(cfg)
+
+
+def _jerk_sign_changes(qd: np.ndarray, T_R: float, jerk_max: np.ndarray) -> np.ndarray:
+    """Per joint: sign changes of the commanded jerk over the ticks where |jerk| > 5 % of its limit."""
+    j = np.diff(qd, n=2, axis=0) / T_R**2
+    out = []
+    for i in range(qd.shape[1]):
+        big = j[np.abs(j[:, i]) > 0.05 * jerk_max[i], i]
+        out.append(int(np.sum(np.diff(np.sign(big)) != 0)))
+    return np.array(out)
+
+
+@pytest.mark.parametrize("initial", ["30,20,12", "-30,20,-12", "-30,-20,8", "30,-20,-8", "70,0,-25"])
+def test_converges_fast_within_both_limit_sets_at_real_speeds(initial):
+    s, res = _run(initial)
+    fe = s["final_error"]
+    assert s["converged"] and np.hypot(fe["dx_mm"], fe["dy_mm"]) <= 0.2 and abs(fe["dphi_deg"]) <= 0.1, fe
+    assert max(s["limit_ratios"].values()) <= LIMIT and s["position_limit_ok"]
+    tw = s["twist_limit_ratios"]
+    assert tw["v"] <= 1.001 and tw["w"] <= 1.001, tw
+    assert max(tw["a"], tw["j"], tw["alpha"], tw["zeta"]) <= 1.05, tw
+    assert s["t_settle"] is not None and s["t_settle"] / s["t_bound"] <= 1.5, (s["t_settle"], s["t_bound"])
+
+
+def test_smooth_and_at_rest_once_there():
+    """No acceleration ripple at the detection rate, and after arriving the command is exactly zero
+    although every detection carries 0.3 px of noise."""
+    s, res = _run("large", duration=8.0)
+    T_R = float(res.t[1] - res.t[0])
+    from conftest import robot
+    changes = _jerk_sign_changes(res.qd_cmd, T_R, robot("ur5e").limits.jerk)
+    assert np.all(changes <= 10), changes
+    tail = res.t >= res.t[-1] - 3.0
+    assert np.all(res.qd_cmd[tail] == 0.0)
+
+
+def test_latency_and_a_lagging_robot_do_not_make_it_overshoot():
+    s, res = _run("large", extra=["detector.latency=0.05", "sim.lag_tau=0.02", "sim.dead_ticks=4"], duration=6.0)
+    fe = s["final_error"]
+    assert s["converged"] and np.hypot(fe["dx_mm"], fe["dy_mm"]) <= 0.2 and abs(fe["dphi_deg"]) <= 0.1, fe
+    assert max(s["limit_ratios"].values()) <= LIMIT
+
+
+def test_a_robot_given_only_by_urdf():
+    from conftest import arm7_args
+    cfg = resolve_config(**arm7_args(), planner="joint-position", initial="large", index=3, duration=5.0,
+                         overrides=_fast(0.2))
+    s, _ = run_servo(cfg)
+    fe = s["final_error"]
+    assert s["converged"] and np.hypot(fe["dx_mm"], fe["dy_mm"]) <= 0.2 and abs(fe["dphi_deg"]) <= 0.1, fe
+    assert max(s["limit_ratios"].values()) <= LIMIT and s["position_limit_ok"]
