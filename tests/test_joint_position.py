@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import strategies as st
 
 from ravs_joint.planning import RATIO_TOLERANCE
 from ravs_joint.sim.run import resolve_config, run_servo
@@ -22,6 +24,18 @@ def _run(initial: str, v: float = 0.3, duration: float = 4.0, extra=(), robot="u
     cfg = resolve_config(robot=robot, planner="joint-position", initial=initial, duration=duration,
                          overrides=[*_fast(v), *extra])
     return run_servo(cfg)
+
+
+def _time_to_cover(distance: float, v_max: float, a_max: float, j_max: float, dt: float = 1e-4) -> float:
+    """The least time (s) to cover ``distance`` from rest within the limits, arriving at any speed:
+    full jerk, then full acceleration, then full speed (integrated at ``dt``, which errs low)."""
+    x = v = a = t = 0.0
+    while x < distance:
+        a = min(a_max, a + j_max * dt) if v < v_max else 0.0
+        v = min(v_max, v + a * dt)
+        x += v * dt
+        t += dt
+    return max(0.0, t - dt)
 
 
 def _jerk_sign_changes(qd: np.ndarray, T_R: float, jerk_max: np.ndarray) -> np.ndarray:
@@ -73,3 +87,31 @@ def test_a_robot_given_only_by_urdf():
     fe = s["final_error"]
     assert s["converged"] and np.hypot(fe["dx_mm"], fe["dy_mm"]) <= 0.2 and abs(fe["dphi_deg"]) <= 0.1, fe
     assert max(s["limit_ratios"].values()) <= LIMIT and s["position_limit_ok"]
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(robot_name=st.sampled_from(["ur5e", "panda", "xarm7", "lrmate200id7l", "ur10"]),
+       dx=st.floats(-50, 50), dy=st.floats(-50, 50), dphi=st.floats(-25, 25),
+       v=st.sampled_from([0.05, 0.1, 0.2, 0.3, 0.5]), latency=st.sampled_from([0.0, 0.008, 0.03]))
+def test_both_limit_sets_hold_and_nothing_settles_before_the_cartesian_bound(robot_name, dx, dy, dphi, v, latency):
+    """Random robots, initial errors, speeds and latencies: every joint ratio within 1 + 1e-6, the
+    camera within its speed limits and 5 % of its acceleration and jerk limits, positions in
+    range, and a run that settles does so no earlier than the time bound."""
+    assume(np.hypot(dx, dy) > 3.0 or abs(dphi) > 3.0)      # a run that starts within 1 px and 1 deg has settled at 0
+    camera = "aca2040" if robot_name == "lrmate200id7l" else "d435"
+    cfg = resolve_config(robot=robot_name, camera=camera, planner="joint-position", initial=f"{dx},{dy},{dphi}",
+                         duration=3.0, overrides=[*_fast(v), f"detector.latency={latency}"])
+    s, _ = run_servo(cfg)
+    assert max(s["limit_ratios"].values()) <= LIMIT and s["position_limit_ok"], s["limit_ratios"]
+    tw = s["twist_limit_ratios"]
+    assert tw["v"] <= 1.001 and tw["w"] <= 1.001 and max(tw["a"], tw["j"], tw["alpha"], tw["zeta"]) <= 1.05, tw
+    if s["t_settle"] is not None:
+        # no camera within its Cartesian limits gets the error into the settle band sooner: it
+        # must cover the translation less the band (1 px, and 2 px more for ξ off the principal
+        # point) and the rotation less 1 deg, from rest, however fast it arrives
+        c, wd, f = cfg["robot"]["cartesian"], 0.25 if camera == "d435" else 0.40, 612.0 if camera == "d435" else 3478.0
+        move = max(0.0, np.hypot(dx, dy) / 1e3 - 3.0 * wd / f)
+        turn = max(0.0, np.radians(abs(dphi) - 1.0))
+        lower = latency + max(_time_to_cover(move, c["v_max"], c["a_max"], c["j_max"]),
+                              _time_to_cover(turn, c["w_max"], c["alpha_max"], c["zeta_max"]))
+        assert s["t_settle"] >= lower - 1e-9, (s["t_settle"], lower)

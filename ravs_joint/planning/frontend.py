@@ -8,10 +8,16 @@ the targets decay to rest over N frames instead of jumping.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 import numpy as np
 
 from ..config import Params, at_least, non_negative, param, positive
 from ..servo import MovingAverage, ServoError, normalize_direction, normalize_orientation
+
+
+def positive_or_auto(value: Any, where: str) -> float | str:
+    """A positive number, or the word ``auto``."""
+    return "auto" if value == "auto" else positive(value, where)
 
 
 @dataclass(frozen=True)
@@ -20,16 +26,17 @@ class ServoParams(Params):
     in configs/planner).
 
     Attributes:
-        U_r: vicinity of the direction (px), eq. (2).
-        U_phi: vicinity of the orientation (rad), eq. (3).
+        U_r: vicinity of the direction (px), eq. (2); ``"auto"``: chosen from the limits and the
+            loop's delay (:mod:`ravs_joint.servo.vicinity`) when the run is built.
+        U_phi: vicinity of the orientation (rad), eq. (3); ``"auto"`` likewise.
         aligned_tol_px: ``‖r‖`` at or below which the direction counts as aligned (px).
         aligned_tol_rad: ``|e_φ|`` at or below which the orientation counts as aligned (rad).
         N: moving-average size, eq. (4)–(5).
     """
 
     SECTION = "servo"
-    U_r: float = param(30.0, positive)
-    U_phi: float = param(0.1745, positive)
+    U_r: float | str = param(30.0, positive_or_auto)
+    U_phi: float | str = param(0.1745, positive_or_auto)
     aligned_tol_px: float = param(0.0, non_negative)
     aligned_tol_rad: float = param(0.0, non_negative)
     N: int = param(5, at_least(1))
@@ -39,6 +46,8 @@ class ServoFrontEnd:
     """Normalization and MAVG filter of Algorithms 1–2; one instance per run."""
 
     def __init__(self, params: ServoParams) -> None:
+        if "auto" in (params.U_r, params.U_phi):
+            raise ValueError("ServoFrontEnd needs numeric U_r and U_phi: resolve 'auto' first (servo.vicinity)")
         self.params = params
         self._mavg = MovingAverage(params.N, 3)
 

@@ -29,6 +29,19 @@ from .segments import RestSegment, Segment
 from .status import Status
 
 
+#: Share of the camera's speed limits the joint targets are held to: room for the blend between
+#: two targets and for J changing within a segment, so the commanded camera speed stays within them.
+SPEED_SHARE = 0.99
+
+
+def within_camera_speed(J: np.ndarray, qd: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
+    """Joint velocities ``qd`` (nv,) scaled down, direction kept, so that the camera's linear speed
+    ``‖(J qd)[:3]‖ ≤ v_max`` (m/s) and angular speed ``‖(J qd)[3:]‖ ≤ w_max`` (rad/s); ``J`` (6, nv)."""
+    twist = J @ qd
+    over = max(float(np.linalg.norm(twist[:3])) / v_max, float(np.linalg.norm(twist[3:])) / w_max, 1.0)
+    return qd / over
+
+
 class JointPlanner:
     """Joint-space planner with the limit guard.
 
@@ -77,7 +90,7 @@ class JointPlanner:
         if self.redundant and p.null_speed > 0:
             lim = self.robot.limits
             target = target + inv.null @ joint_limit_gradient(self.robot.angles_from_q(q), lim.lower, lim.upper, p.null_speed)
-        return target, statuses, details
+        return within_camera_speed(J, target, SPEED_SHARE * c.v_max, SPEED_SHARE * c.w_max), statuses, details
 
     def replan(self, inp: ReplanInput) -> ReplanResult:
         """Start a new segment at ``inp.t`` (s) from configuration ``inp.q`` (nq,), continuing from

@@ -90,17 +90,18 @@ def twist_limit_ratios(twist: np.ndarray, T_R: float, limits) -> dict[str, float
         limits: :class:`~ravs_joint.servo.mapping.CartesianLimits`.
 
     Returns:
-        ``v, a, j`` for the servoed translation ``(v_x, v_y)`` (Euclidean norms of the velocity and
-        of its finite differences, rest before the first tick, as in :func:`finite_differences`)
-        against ``v_max, a_max, j_max``; ``w, alpha, zeta`` for the yaw rate ``ω_z`` against
-        ``w_max, alpha_max, zeta_max``.
+        ``v, a, j`` for the camera's translation ``(v_x, v_y, v_z)`` (Euclidean norms of the
+        velocity and of its finite differences, rest before the first tick, as in
+        :func:`finite_differences`) against ``v_max, a_max, j_max``; ``w, alpha, zeta`` for its
+        rotation ``(ω_x, ω_y, ω_z)`` against ``w_max, alpha_max, zeta_max``: a tool-speed limit
+        holds for the whole motion, the held height and tilt included.
     """
     tw = np.asarray(twist, dtype=float)
     if tw.ndim != 2 or tw.shape[1] != 6:
         raise ValueError(f"twist must have shape (K, 6), got {tw.shape}")
     if tw.shape[0] == 0:
         return dict.fromkeys(("v", "a", "j", "w", "alpha", "zeta"), 0.0)
-    lin, rot = tw[:, :2], tw[:, 5:6]
+    lin, rot = tw[:, :3], tw[:, 3:]
     la, lj = finite_differences(lin, T_R)
     ra, rj = finite_differences(rot, T_R)
     def norm(x: np.ndarray) -> float:

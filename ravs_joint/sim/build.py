@@ -8,7 +8,7 @@ only place that turns specs into objects; each part receives what it needs and r
 from __future__ import annotations
 
 import copy
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -17,8 +17,9 @@ from ..core import ImageTarget, LoopTiming, ServoCore
 from ..core.servo import StateHistory
 from ..errors import ConfigError
 from ..perception import load_detector
-from ..planning import ImageGoal, ServoFrontEnd, make_planner
+from ..planning import ImageGoal, ServoFrontEnd, ServoParams, make_planner
 from ..robot import RobotModel
+from ..servo.vicinity import LoopDelay, auto_vicinity_px, auto_vicinity_rad
 from .clutter import layout
 from .loop import World
 from .render import Appearance, Renderer, target_sprite
@@ -52,7 +53,7 @@ class Built:
         choices), under the dotted keys ``--set`` takes."""
         spec = self.spec
         cfg = copy.deepcopy(dict(spec.config))
-        cfg["servo"] = spec.servo.as_config()
+        cfg["servo"] = self.core.frontend.params.as_config()   # 'auto' vicinities as chosen
         cfg["planner"] = spec.planner.as_config()
         cfg["scene"] = spec.scene.as_config()
         cfg["run"] = spec.run.as_config()
@@ -84,10 +85,21 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
                      task.phi_target, task.symmetry_period)
     planner = make_planner(spec.planner, robot.with_own_data(), spec.robot.cartesian, spec.sim.T_R, camera.T_D, goal)
     history = StateHistory(interpolate=lambda q0, q1, s: robot.integrate(q0, robot.difference(q0, q1) * s))
-    core = ServoCore(planner, ServoFrontEnd(spec.servo), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period),
+    core = ServoCore(planner, ServoFrontEnd(resolved_servo(spec)), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period),
                      history)
     world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer)
     return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
+
+
+def resolved_servo(spec: RunSpec) -> ServoParams:
+    """The ``servo`` section with ``auto`` vicinities chosen from the camera's Cartesian limits, the
+    camera, the working distance and the loop's delay (:mod:`ravs_joint.servo.vicinity`)."""
+    p, c, cam = spec.servo, spec.robot.cartesian, spec.camera
+    delay = LoopDelay(spec.detector.latency, cam.T_D, p.N)
+    U_r = auto_vicinity_px(c.v_max, c.a_max, c.j_max, 0.5 * (cam.fx + cam.fy), spec.working_distance, delay) \
+        if p.U_r == "auto" else p.U_r
+    U_phi = auto_vicinity_rad(c.w_max, c.alpha_max, c.zeta_max, delay) if p.U_phi == "auto" else p.U_phi
+    return replace(p, U_r=float(U_r), U_phi=float(U_phi))
 
 
 def scene_renderer(spec: RunSpec, scene: Scene, home) -> Renderer:
