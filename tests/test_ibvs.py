@@ -1,5 +1,6 @@
-"""The classical IBVS baseline (`--planner ibvs`): interaction matrix, adaptive gain, corner
-correspondence over the symmetry period, closed-loop convergence, configuration and the CLI."""
+"""The classical IBVS baseline (`--planner ibvs`): interaction matrix, adaptive gain and its input,
+saturation, corner correspondence over the symmetry period, closed-loop convergence, the times of
+ViSP 3.5's vpServo on the same 22 runs, configuration and the CLI."""
 
 from __future__ import annotations
 
@@ -14,8 +15,9 @@ from ravs_joint.errors import ConfigError
 from ravs_joint.perception.obb import OBB
 from ravs_joint.planning import PLANNERS
 from ravs_joint.planning.base import IBVSParams, ReplanInput
-from ravs_joint.planning.ibvs import (adaptive_gain, corner_features, ibvs_twist, normalized_points, obb_corners,
-                                      point_interaction, saturate)
+from ravs_joint.planning.ibvs import (SERVOED, adaptive_gain, corner_features, ibvs_twist, normalized_points, obb_corners,
+                                      point_interaction, saturate, stacked_interaction)
+from ravs_joint.robot import RobotModel
 from ravs_joint.sim.run import build_run, resolve_config, run_servo
 
 FX, FY, CX, CY = 615.0, 612.0, 320.0, 240.0
@@ -102,10 +104,29 @@ def test_twist_moves_toward_the_object(du, dv):
     assert abs(twist[2]) < 1e-9
 
 
-def test_saturation_at_the_cartesian_limits():
+@pytest.mark.parametrize("du, dv, angle_deg, largest", [(60, -25, 12.0, 2), (60, 0, 0.0, 0)])
+def test_gain_takes_the_infinity_norm_of_the_velocity_error(du, dv, angle_deg, largest):
+    """As vpServo: ``V = −λ(‖e₁‖∞) e₁`` with ``e₁ = L⁺ e`` (m, m, rad), not ``λ(‖e‖)``: 12° (rad)
+    outweighs 24 mm (m); a pure 60 px shift gives the camera's 24 mm, not the corners' ‖e‖ ≈ 0.2."""
+    det = OBB(CX + du, CY + dv, 100.0, 40.0, np.deg2rad(angle_deg))
+    current, desired = (normalized_points(p, FX, FY, CX, CY) for p in corner_features(det, np.array([CX, CY]), 0.0, np.pi))
+    e1 = np.linalg.pinv(stacked_interaction(current, Z)[:, SERVOED]) @ (current - desired).reshape(-1)
+    twist, x = ibvs_twist(current, desired, Z, IBVSParams())
+    assert x == pytest.approx(np.max(np.abs(e1))) and x == pytest.approx(abs(e1[largest]))
+    np.testing.assert_allclose(twist, -adaptive_gain(x) * e1, rtol=1e-12)
+    if angle_deg == 0.0:
+        assert x == pytest.approx(Z * du / FX, rel=1e-9)
+        assert np.linalg.norm((current - desired).reshape(-1)) > 5 * x
+
+
+def test_saturation_scales_the_whole_twist_from_per_component_limits():
+    """vpRobot::saturateVelocities: one factor, v_max on each of v_x and v_y, w_max on ω_z."""
     s = saturate(np.array([0.3, -0.4, -2.0]), 0.05, 0.5)
-    assert np.hypot(*s[:2]) == pytest.approx(0.05) and s[2] == pytest.approx(-0.5)
-    np.testing.assert_allclose(s[:2] / np.hypot(*s[:2]), [0.6, -0.8])   # direction kept
+    np.testing.assert_allclose(s, np.array([0.3, -0.4, -2.0]) * 0.05 / 0.4)   # v_y is the most over
+    s = saturate(np.array([0.04, 0.04, 1.0]), 0.05, 0.5)                      # ω_z over: translation slowed too
+    np.testing.assert_allclose(s, [0.02, 0.02, 0.5])
+    s = saturate(np.array([0.05, -0.05, 0.2]), 0.05, 0.5)                     # ‖v‖ = 7 cm/s is within the limits
+    np.testing.assert_array_equal(s, [0.05, -0.05, 0.2])
     np.testing.assert_array_equal(saturate(np.array([0.01, 0.0, 0.1]), 0.05, 0.5), [0.01, 0.0, 0.1])
 
 
@@ -149,6 +170,74 @@ def test_closed_loop_converges(initial, index):
     assert abs(e["dphi_deg"]) < 0.1, e
     assert summary["t_r"] is not None and summary["t_phi"] is not None
     assert summary["converged"]
+
+
+#: ViSP 3.5 on the same runs (the peer program ibvs_grid.cpp, its README): t_r per run i = 0..10
+#: and the mean t_φ (s). Run i displaces the camera by R (m) at θ_i = 2πi/11 in the desired camera
+#: frame, then turns it by Δφ_i = first + i·step (deg) about its own optical axis.
+VISP = {"small": (0.035, -15.0, 3.0, (1.83, 1.65, 1.47, 1.37, 1.23, 1.28, 1.32, 1.32, 1.47, 1.65, 1.83), 0.82),
+        "large": (0.070, -25.0, 5.0, (2.70, 2.35, 2.07, 2.03, 1.73, 1.97, 1.98, 1.80, 2.10, 2.35, 2.70), 1.39)}
+VISP_CAMERA = (612.405, 610.649, 314.251, 237.778)          # fx, fy, u0, v0 (px): the D435 of the program
+#: No noise, latency or lag; ViSP's desired features are centred on the optical axis.
+VISP_OVERRIDES = ["detector.oracle.noise_px=0", "detector.oracle.noise_angle=0", "detector.latency=0", "sim.lag_tau=0",
+                  "sim.dead_ticks=0", f"task.target_px=[{VISP_CAMERA[2]}, {VISP_CAMERA[3]}]"]
+
+
+def visp_geometry(name: str, i: int) -> tuple[np.ndarray, float]:
+    """ViSP's camera displacement ``t`` (2,) m and turn ``Δφ`` (rad) of run ``i`` of set ``name``."""
+    radius, first, step = VISP[name][:3]
+    theta = 2.0 * np.pi * i / 11
+    return radius * np.array([np.cos(theta), np.sin(theta)]), float(np.deg2rad(first + step * i))
+
+
+def visp_initial(name: str, i: int) -> str:
+    """Our initial error for ViSP's run: ``cdMc = [Rz(Δφ) | t]`` puts the object at ``−Rz(−Δφ) t``
+    in the displaced camera, turned by ``−Δφ``; as ``DX_MM,DY_MM,DPHI_DEG``."""
+    t, dphi = visp_geometry(name, i)
+    c, s = np.cos(dphi), np.sin(dphi)
+    d = -np.array([c * t[0] + s * t[1], -s * t[0] + c * t[1]]) * 1e3
+    return f"{float(d[0])!r},{float(d[1])!r},{float(-np.rad2deg(dphi)) + 0.0!r}"
+
+
+def test_visp_runs_mapped_to_initial_errors_give_its_initial_image():
+    """The box's corners at the start of our run, at home, are those of ViSP's run (to 1e-9 px)."""
+    fx, fy, u0, v0 = VISP_CAMERA
+    robot = None
+    for name in VISP:
+        for i in range(11):
+            t, dphi = visp_geometry(name, i)
+            cdMc = pin.SE3(pin.utils.rpyToMatrix(0.0, 0.0, dphi), np.array([t[0], t[1], 0.0]))
+            cMo = cdMc.inverse() * pin.SE3(np.eye(3), np.array([0.0, 0.0, Z]))
+            P = [cMo.act(np.array([sx * 0.0205, sy * 0.0085, 0.0])) for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))]
+            visp = np.array([[fx * p[0] / p[2] + u0, fy * p[1] / p[2] + v0] for p in P])
+            cfg = resolve_config(robot="ur5e", camera="d435", task="dsub", planner="ibvs", initial=visp_initial(name, i),
+                                 overrides=VISP_OVERRIDES)
+            robot = robot or RobotModel.from_config(cfg["robot"])
+            built = build_run(cfg, robot)
+            home = robot.camera_pose(robot.home_q)
+            ours = built.world.camera.project((built.world.scene.corners() - home.translation) @ home.rotation)
+            gap = max(np.min(np.linalg.norm(ours - p, axis=1)) for p in visp)      # the same four points
+            assert gap < 1e-9, (name, i, ours, visp)
+
+
+@pytest.mark.parametrize("name", ["small", "large"])
+def test_times_match_visp_run_by_run(name):
+    """UR5e + D435 against ViSP's vpServo on the same 11 runs: each t_r within 15 % of ViSP's, the
+    set's mean t_r and mean t_φ within 10 %."""
+    radius, first, step, visp_t_r, visp_mean_t_phi = VISP[name]
+    robot, t_r, t_phi = None, [], []
+    for i in range(11):
+        cfg = resolve_config(robot="ur5e", camera="d435", task="dsub", planner="ibvs", detector="oracle",
+                             initial=visp_initial(name, i), duration=3.5, overrides=VISP_OVERRIDES)
+        robot = robot or RobotModel.from_config(cfg["robot"])
+        summary, _ = run_servo(cfg, robot=robot)
+        assert summary["t_r"] is not None and summary["t_phi"] is not None, (name, i, summary["final_error"])
+        t_r.append(summary["t_r"])
+        t_phi.append(summary["t_phi"])
+    ratios = np.array(t_r) / np.array(visp_t_r)
+    assert np.all(np.abs(ratios - 1.0) <= 0.15), dict(enumerate(np.round(ratios, 3)))
+    assert np.mean(t_r) == pytest.approx(np.mean(visp_t_r), rel=0.10)
+    assert np.mean(t_phi) == pytest.approx(visp_mean_t_phi, rel=0.10)
 
 
 def test_cli_servo_ibvs_writes_run_json(tmp_path, capsys):

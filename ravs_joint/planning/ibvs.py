@@ -3,16 +3,21 @@
 Features: the four corners of the detected OBB, in normalized image coordinates
 ``x = (u − c_x)/f_x``, ``y = (v − c_y)/f_y``, against the four corners of the desired OBB (centre
 ``ξ``, angle ``φ*``, the *detected* sides ``w, h`` so that the uncontrolled depth does not enter the
-error). Control law (Chaumette & Hutchinson 2006, with the current interaction matrix):
+error). Control law: ViSP 3.5's ``vpServo::computeControlLaw`` (eye-in-hand, CURRENT interaction
+matrix, the camera's DoF restricted by ``setCameraDoF``), as Chaumette & Hutchinson (2006) write it:
 
-    e = s − s*,    V = −λ(‖e‖) · L⁺ e,
+    e = s − s*,    e₁ = L⁺ e,    V = −λ(‖e₁‖∞) · e₁,
 
 where ``L`` (8, 3) is the stacked point interaction matrix at the current corners and the
-working distance ``Z``, reduced to the camera's servoed DoF ``(v_x, v_y, ω_z)``, and ``λ`` is
-ViSP's adaptive gain (:func:`adaptive_gain`). The twist is saturated at the Cartesian limits
-(‖v‖ ≤ v_max, |ω_z| ≤ w_max), computed at each detection and held until the next; every tick it
-is turned into joint velocities exactly like the Cartesian planner (damped pseudo-inverse, held
-DoF). No joint limit is enforced: the method as a user would run it.
+working distance ``Z``, reduced to the camera's servoed DoF ``(v_x, v_y, ω_z)``; ``e₁`` (3,) is
+the velocity-space error (m, m, rad) and ``λ`` is ViSP's adaptive gain (:func:`adaptive_gain`) of
+its *infinity norm*, as ``vpAdaptiveGain::operator()(const vpColVector &)`` takes it (not of
+``‖e‖``). The twist is saturated as ``vpRobot::saturateVelocities`` does (:func:`saturate`: one
+factor for the whole twist from the per-component limits ``|v_x|, |v_y| ≤ v_max``,
+``|ω_z| ≤ w_max``), computed at each detection and held until the next (ViSP's simulator applies
+each command for one period, as a constant twist in the camera frame); every tick it is turned
+into joint velocities exactly like the Cartesian planner (damped pseudo-inverse, held DoF). No
+joint limit is enforced: the method as a user would run it.
 
 Signs (OpenCV optical frame, x along +u, y along +v): a static point moves as ``ẋ = −v_x / Z + …`` (so ``u̇ = −f_x v_x / Z``) and a
 box rotates as ``φ̇ = −ω_z``.
@@ -70,11 +75,11 @@ def stacked_interaction(points: np.ndarray, Z: float) -> np.ndarray:
 
 
 def adaptive_gain(norm_e: float, lambda_0: float = 4.0, lambda_inf: float = 0.4, slope_0: float = 30.0) -> float:
-    """ViSP's adaptive gain (1/s): ``λ(‖e‖) = (λ0 − λ∞) exp(−λ'0 ‖e‖ / (λ0 − λ∞)) + λ∞``.
+    """ViSP's adaptive gain (1/s): ``λ(x) = (λ0 − λ∞) exp(−λ'0 x / (λ0 − λ∞)) + λ∞``.
 
-    ``λ(0) = λ0`` (gain at convergence), ``λ → λ∞`` as ``‖e‖ → ∞``, ``dλ/d‖e‖ (0) = −λ'0``
-    (``slope_0``). ``norm_e`` is in the units of the features (here normalized image
-    coordinates, dimensionless). ``λ0 = λ∞`` gives the constant gain.
+    ``λ(0) = λ0`` (gain at convergence), ``λ → λ∞`` as ``x → ∞``, ``dλ/dx (0) = −λ'0``
+    (``slope_0``). ``norm_e`` is the gain's input ``x``; the planner gives it ``‖L⁺ e‖∞`` (m or
+    rad, see :func:`ibvs_twist`), as vpServo does. ``λ0 = λ∞`` gives the constant gain.
     """
     span = float(lambda_0) - float(lambda_inf)
     if span == 0.0:
@@ -83,13 +88,15 @@ def adaptive_gain(norm_e: float, lambda_0: float = 4.0, lambda_inf: float = 0.4,
 
 
 def saturate(twist: np.ndarray, v_max: float, w_max: float) -> np.ndarray:
-    """The servoed twist (3,) ``(v_x, v_y, ω_z)`` with ``‖(v_x, v_y)‖ ≤ v_max`` (m/s) and
-    ``|ω_z| ≤ w_max`` (rad/s): translation and rotation each scaled down on its own."""
+    """The servoed twist (3,) ``(v_x, v_y, ω_z)`` scaled down as ``vpRobot::saturateVelocities``
+    does: one factor ``min(1, v_max/|v_x|, v_max/|v_y|, w_max/|ω_z|)`` for the whole twist, so each
+    component is within its limit (``v_max`` m/s on each of ``v_x`` and ``v_y`` separately,
+    ``w_max`` rad/s on ``ω_z``) and the twist keeps its direction."""
     out = np.array(twist, dtype=float).reshape(3)
-    n = float(np.hypot(out[0], out[1]))
-    if n > v_max:
-        out[:2] *= v_max / n
-    out[2] = float(np.clip(out[2], -w_max, w_max))
+    limits = np.array([v_max, v_max, w_max], dtype=float)
+    over = np.abs(out) > limits
+    if np.any(over):
+        out *= float(np.min(limits[over] / np.abs(out[over])))
     return out
 
 
@@ -112,7 +119,10 @@ def corner_features(detection: OBB, target_px: np.ndarray, phi_target: float, pe
 
 
 def ibvs_twist(current: np.ndarray, desired: np.ndarray, Z: float, gains: IBVSParams) -> tuple[np.ndarray, float]:
-    """Unsaturated IBVS twist (3,) ``(v_x, v_y, ω_z)`` (m/s, rad/s) and ``‖e‖``.
+    """Unsaturated IBVS twist (3,) ``(v_x, v_y, ω_z)`` (m/s, rad/s) and the gain's input ``‖e₁‖∞``.
+
+    ``e₁ = L⁺ (s − s*)`` (3,) is the velocity-space error, m for ``v_x, v_y`` and rad for ``ω_z``
+    (a twist per unit gain); the twist is ``−λ(‖e₁‖∞) e₁``, ViSP's ``e = −lambda(e1) * e1``.
 
     Args:
         current, desired: normalized corners (n, 2) in corresponding order.
@@ -122,9 +132,10 @@ def ibvs_twist(current: np.ndarray, desired: np.ndarray, Z: float, gains: IBVSPa
     s = np.asarray(current, dtype=float).reshape(-1)
     e = s - np.asarray(desired, dtype=float).reshape(-1)
     L = stacked_interaction(current, Z)[:, SERVOED]
-    norm_e = float(np.linalg.norm(e))
-    lam = adaptive_gain(norm_e, gains.lambda_0, gains.lambda_inf, gains.slope_0)
-    return -lam * (np.linalg.pinv(L) @ e), norm_e
+    e1 = np.linalg.pinv(L) @ e
+    norm_e1 = float(np.max(np.abs(e1)))
+    lam = adaptive_gain(norm_e1, gains.lambda_0, gains.lambda_inf, gains.slope_0)
+    return -lam * e1, norm_e1
 
 
 class IBVSPlanner:
@@ -132,7 +143,7 @@ class IBVSPlanner:
 
     Args:
         robot: the servoed robot.
-        cartesian: twist limits (v_max and w_max saturate the twist).
+        cartesian: twist limits (v_max on each of v_x, v_y and w_max on ω_z saturate the twist).
         T_R, T_D: controller and detection periods (s).
         diffik: damping and held-DoF gains (null-space motion is not used).
         gains: adaptive gain λ0, λ∞, λ'0.

@@ -11,7 +11,7 @@ servo:                  # the paper's pipeline (it gives no values; these are ou
   N: 5                  # moving-average size, eq. (4)-(5)
 
 planner:
-  name: joint           # joint | cartesian | ibvs
+  name: joint           # joint | cartesian | ibvs | joint-position
   diffik:
     epsilon: 0.02       # sigma_min of the camera Jacobian below which damping and slow-down start
     lambda_max: 0.02    # damping at sigma_min = 0
@@ -23,10 +23,19 @@ planner:
     position_margin: 0.02   # rad, kept from every position limit
     extra_ticks: 2          # ticks past ceil(T_D/T_R) for which stopping must stay possible
   ibvs:                 # classical IBVS baseline on the OBB corners: ViSP's adaptive gain
-                        # lambda(|e|) = (lambda_0 - lambda_inf) exp(-slope_0 |e| / (lambda_0 - lambda_inf)) + lambda_inf
-    lambda_0: 4.0       # 1/s, gain at |e| = 0 (|e|: norm of the 8 normalized corner errors)
+                        # lambda(x) = (lambda_0 - lambda_inf) exp(-slope_0 x / (lambda_0 - lambda_inf)) + lambda_inf
+                        # of x = |L^+ e|_inf (velocity-space error: m for v_x, v_y, rad for w_z), as vpServo
+    lambda_0: 4.0       # 1/s, gain at x = 0
     lambda_inf: 0.4     # 1/s, gain for a large error (0 < lambda_inf <= lambda_0)
-    slope_0: 30.0       # 1/s per unit |e|, minus the slope of lambda at |e| = 0
+    slope_0: 30.0       # 1/s per m or rad of x, minus the slope of lambda at x = 0
+  position:             # joint-position planner: goal pose per detection, Ruckig position interface
+    goal_window: 300    # last detections whose goals (base frame, latency compensated) are averaged
+    replan_mm: 0.02     # mm: a goal that moved less than this from the one followed is not re-planned
+    replan_deg: 0.01    # deg: likewise for its turn
+    defer_mm: 0.5       # mm: a smaller goal change while the arm still moves waits for it to arrive (then from rest)
+    defer_deg: 0.2      # deg: likewise for its turn
+    ik_iterations: 10   # Newton steps of the inverse kinematics at most
+    ik_tolerance: 1.0e-8   # m, rad: pose error at which the inverse kinematics stops
 
 scene:
   name: normal          # normal | clutter (set by --scene)
