@@ -50,17 +50,29 @@ def test_run_jobs_resumes_and_results_are_reproducible(tmp_path, monkeypatch):
     for r, j in zip(rows, jobs):
         doc = json.loads((tmp_path / "a" / j.rel_dir / "run.json").read_text())
         assert r["dx_mm"] == doc["final_error"]["dx_mm"] and doc["t_bound"] > 0 and doc["t_bound_phi"] > 0
+        assert r["t_settle"] == doc["t_settle"] and doc["t_bound_parts"]["latency"] > 0
         assert (tmp_path / "a" / j.rel_dir / "trajectory.npz").is_file()
     csv_a = write_results(rows, tmp_path / "a" / "results.csv")
     assert csv_a.read_text().splitlines()[0].split(",") == list(COLUMNS)
     back = read_results(csv_a)
     assert back[0]["converged"] is rows[0]["converged"] and back[0]["ratio_j"] == rows[0]["ratio_j"] and back[0]["index"] == 8
+    assert [r["t_settle"] for r in back] == [r["t_settle"] for r in rows]
 
     # resumed: nothing runs again
     calls = []
     monkeypatch.setattr(bench, "run_job", lambda job, root: calls.append(job))
     again = run_jobs(jobs, tmp_path / "a", n_jobs=1)
     assert calls == [] and again == rows
+    # a run judged by the older metrics (no t_settle, no t_bound_parts) is not reused
+    doc_path = tmp_path / "a" / jobs[1].rel_dir / "run.json"
+    doc = json.loads(doc_path.read_text())
+    assert bench.finished(jobs[1], tmp_path / "a") == doc
+    doc_path.write_text(json.dumps({k: v for k, v in doc.items() if k not in ("t_settle", "t_bound_parts")}))
+    assert bench.finished(jobs[1], tmp_path / "a") is None
+    run_jobs(jobs, tmp_path / "a", n_jobs=1)
+    assert calls == [jobs[1]]
+    calls.clear()
+    doc_path.write_text(json.dumps(doc))
     # a changed configuration is not reused
     changed = [Job(**{**j.__dict__, "overrides": j.overrides + ("servo.N=3",)}) for j in jobs[:1]]
     run_jobs(changed, tmp_path / "a", n_jobs=1)
@@ -76,13 +88,17 @@ def test_report_tables_carry_the_papers_values():
     row = {"system": "ur5e_d435", "task": "dsub", "scene": "normal", "initial": "small", "planner": "cartesian",
            "dx_mm": 0.1, "dy_mm": -0.2, "dphi_deg": 0.05, "t_r": 1.3, "t_phi": 0.6, "converged": True, "ratio_v": 0.2,
            "ratio_a": 1.2, "ratio_j": 22.0, "position_ok": True, "t_bound": 1.0, "t_bound_phi": 0.5,
-           "dx0_mm": 35.0, "dy0_mm": 0.0, "dphi0_deg": -15.0}
-    rows = [row, {**row, "dx_mm": -0.3, "t_r": None}]
+           "dx0_mm": 35.0, "dy0_mm": 0.0, "dphi0_deg": -15.0, "t_settle": 1.6}
+    rows = [row, {**row, "dx_mm": -0.3, "t_r": None, "t_settle": None}]
     st = cell_stats(rows)
     assert st["dx_mm"] == pytest.approx(0.2) and st["n_t_r"] == 1 and st["ratio_j"] == 22.0
+    assert st["t_settle"] == 1.6 and st["n_t_settle"] == 1 and st["t_settle_over_bound"] == pytest.approx(1.6)
     text = paper_report(rows, {"command": "test"})
     assert "Table II" in text and "(1.36)" in text and "(0.25)" in text      # the paper's values beside ours
     assert "**22**" in text                                                   # a broken limit is marked
+    assert "| t_r [s] | 1.30 (1/2) (1.36) |" in text                         # the t_r row is kept
+    assert "| t_settle [s] | 1.60 (1/2) |" in text and "| t_settle / t_bound | 1.60 |" in text
+    assert "t_r / t_bound" not in text
     table, ok = reproduction_check(rows)
     assert ok is True and "-4 % ✓" in table and "+2 % ✓" in table
 
@@ -128,3 +144,23 @@ def test_a_failing_figure_fails_the_report(tmp_path, monkeypatch):
     assert not (out / "report.md").exists()
     assert main(["bench", "paper", "--config", str(tiny_config(tmp_path)), "--quiet", "--out", str(out)]) == 1
     assert not (out / "report.md").exists()
+
+
+def test_an_older_results_csv_without_t_settle_is_read(tmp_path):
+    """results.csv written before ``t_settle`` (the last column) reads with t_settle None, and its
+    report shows no ratio rather than failing."""
+    row = {"system": "ur5e_d435", "robot": "ur5e", "camera": "d435", "task": "dsub", "scene": "normal",
+           "initial": "small", "index": 3, "planner": "joint", "detector": "oracle", "dx_mm": 0.1, "dy_mm": -0.2,
+           "dphi_deg": 0.05, "px": 0.3, "t_r": 1.3, "t_phi": 0.6, "converged": True, "ratio_v": 0.2, "ratio_a": 0.9,
+           "ratio_j": 0.99, "position_ok": True, "t_bound": 1.0, "t_bound_phi": 0.5, "dx0_mm": 35.0, "dy0_mm": 0.0,
+           "dphi0_deg": -15.0, "run_dir": "runs/x", "t_settle": 1.4}
+    assert COLUMNS[-1] == "t_settle" and set(row) == set(COLUMNS)
+    new = write_results([row], tmp_path / "new.csv")
+    assert read_results(new) == [row]
+    old_columns = COLUMNS[:-1]
+    lines = new.read_text().splitlines()
+    old = tmp_path / "old.csv"
+    old.write_text("\n".join([",".join(old_columns), lines[1].rsplit(",", 1)[0]]) + "\n")
+    back = read_results(old)
+    assert back == [{**row, "t_settle": None}]
+    assert "| t_settle / t_bound | – |" in paper_report(back, {"command": "test"})

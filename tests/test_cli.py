@@ -111,7 +111,8 @@ def test_servo_writes_run_json_and_trajectory(tmp_path, capsys):
     assert code == 0
     doc = json.loads((out / "run.json").read_text())
     for key in ("final_error", "t_r", "t_phi", "converged", "limit_ratios", "position_limit_ok", "events", "detector_timing",
-                "t_bound", "t_bound_phi", "robot", "camera", "planner", "servo", "detector", "sim"):
+                "t_settle", "t_bound", "t_bound_phi", "t_bound_parts", "robot", "camera", "planner", "servo", "detector",
+                "sim"):
         assert key in doc
     assert set(doc["final_error"]) == {"dx_mm", "dy_mm", "dphi_deg", "px"}
     assert set(doc["limit_ratios"]) == {"velocity", "acceleration", "jerk"}
@@ -124,7 +125,10 @@ def test_servo_writes_run_json_and_trajectory(tmp_path, capsys):
     assert list(z["joint_names"]) == [f"a{i}" for i in range(1, 8)]
     assert float(z["T_R"]) == pytest.approx(0.002)
     assert z["det_obb"].shape == (z["det_t"].size, 6)
-    assert "converged" in capsys.readouterr().out
+    assert len(doc["t_bound_parts"]["joints"]) == 7
+    text = capsys.readouterr().out
+    assert "converged" in text and "t_settle" in text
+    assert f"(bound {doc['t_bound']:.3f} s, limited by {doc['t_bound_parts']['limiting']})" in text
 
 
 def test_demo_prints_both_planners_side_by_side(tmp_path, capsys):

@@ -15,6 +15,7 @@ import numpy as np
 import pytest
 
 from ravs_joint.experiments import plots
+from ravs_joint.experiments.bench import COLUMNS
 from ravs_joint.experiments.plots.common import fmt_ratio
 from ravs_joint.planning.limits import limit_ratios
 from ravs_joint.sim.run import resolve_config, run_servo
@@ -37,7 +38,7 @@ def result_row(cfg: dict, s: dict, run_dir: Path, system: str) -> dict:
             "converged": s["converged"], "ratio_v": lr["velocity"], "ratio_a": lr["acceleration"],
             "ratio_j": lr["jerk"], "position_ok": s["position_limit_ok"], "t_bound": s["t_bound"],
             "t_bound_phi": s["t_bound_phi"], "dx0_mm": ini["dx_mm"], "dy0_mm": ini["dy_mm"],
-            "dphi0_deg": ini["dphi_deg"], "run_dir": str(run_dir)}
+            "dphi0_deg": ini["dphi_deg"], "run_dir": str(run_dir), "t_settle": s["t_settle"]}
 
 
 @pytest.fixture(scope="module")
@@ -52,6 +53,7 @@ def bench(tmp_path_factory):
         run_dir = Path("runs") / system / "dsub" / scene / f"{ini}_{i:02d}" / planner
         s, _ = run_servo(cfg, out=root / run_dir)
         rows.append(result_row(cfg, s, run_dir, system))
+    assert set(rows[0]) == set(COLUMNS)          # the rows are results.csv's
     return root, rows
 
 
@@ -172,5 +174,5 @@ def test_all_plots_tolerates_missing_groups(bench, tmp_path):
     assert {"initial_errors", "errors_dsub_joint", "progression", "joint_limits"} <= set(paths)
     for p in paths.values():
         assert_png(p)
-    odd = [dict(r, index=None, t_r=None, dx_mm=None) for r in rows]
+    odd = [dict(r, index=None, t_r=None, t_settle=None, dx_mm=None) for r in rows]
     assert "initial_errors" in plots.all_plots(odd, root, tmp_path / "odd")

@@ -29,8 +29,8 @@ def cmd_servo(a: argparse.Namespace) -> int:
               f"initial {cfg['initial']['dx_mm']:.1f} mm, {cfg['initial']['dy_mm']:.1f} mm, {cfg['initial']['dphi_deg']:.1f} deg")
         print(f"  converged {summary['converged']}  final dx {fe['dx_mm']:.4f} mm  dy {fe['dy_mm']:.4f} mm  "
               f"dphi {fe['dphi_deg']:.4f} deg  ({fe['px']:.3f} px)")
-        print(f"  t_r {_fmt(summary['t_r'])} s (bound {summary['t_bound']:.3f})  t_phi {_fmt(summary['t_phi'])} s "
-              f"(bound {summary['t_bound_phi']:.3f})")
+        print(f"  t_r {_fmt(summary['t_r'])} s  t_phi {_fmt(summary['t_phi'])} s  t_settle {_fmt(summary['t_settle'])} s  "
+              f"(bound {summary['t_bound']:.3f} s, limited by {summary['t_bound_parts']['limiting']})")
         print(f"  limit ratios: velocity {lr['velocity']:.3f}  acceleration {lr['acceleration']:.3f}  jerk {lr['jerk']:.3f}  "
               f"positions {'ok' if summary['position_limit_ok'] else 'OUT OF RANGE'}")
         print(f"  wrote {Path(a.out) / 'run.json'} and trajectory.npz" + (" and video.mp4" if a.video else ""))

@@ -7,7 +7,8 @@ A grid is a list of :class:`Job` s, one closed-loop run each. Every run keeps it
 are written to a ``.part`` folder first and renamed when complete.
 
 ``DIR/results.csv`` has one row per run (:data:`COLUMNS`), in the grid's order, with no wall-clock
-figure in it: the same seed gives the same file.
+figure in it: the same seed gives the same file. New columns are appended at the end (``t_settle``
+last), and :func:`read_results` reads a file without them, giving None.
 """
 
 from __future__ import annotations
@@ -29,9 +30,9 @@ from ..initial import RUNS_PER_SET, SETS
 
 COLUMNS = ("system", "robot", "camera", "task", "scene", "initial", "index", "planner", "detector",
            "dx_mm", "dy_mm", "dphi_deg", "px", "t_r", "t_phi", "converged", "ratio_v", "ratio_a", "ratio_j",
-           "position_ok", "t_bound", "t_bound_phi", "dx0_mm", "dy0_mm", "dphi0_deg", "run_dir")
+           "position_ok", "t_bound", "t_bound_phi", "dx0_mm", "dy0_mm", "dphi0_deg", "run_dir", "t_settle")
 _FLOATS = {"dx_mm", "dy_mm", "dphi_deg", "px", "t_r", "t_phi", "ratio_v", "ratio_a", "ratio_j", "t_bound",
-           "t_bound_phi", "dx0_mm", "dy0_mm", "dphi0_deg"}
+           "t_bound_phi", "dx0_mm", "dy0_mm", "dphi0_deg", "t_settle"}
 _BOOLS = {"converged", "position_ok"}
 
 
@@ -146,11 +147,13 @@ def row_from_run(job: Job, doc: Mapping[str, Any]) -> dict[str, Any]:
             "t_r": doc["t_r"], "t_phi": doc["t_phi"], "converged": bool(doc["converged"]),
             "ratio_v": lr["velocity"], "ratio_a": lr["acceleration"], "ratio_j": lr["jerk"],
             "position_ok": bool(doc["position_limit_ok"]), "t_bound": doc["t_bound"], "t_bound_phi": doc["t_bound_phi"],
-            "dx0_mm": ini["dx_mm"], "dy0_mm": ini["dy_mm"], "dphi0_deg": ini["dphi_deg"], "run_dir": job.rel_dir}
+            "dx0_mm": ini["dx_mm"], "dy0_mm": ini["dy_mm"], "dphi0_deg": ini["dphi_deg"], "run_dir": job.rel_dir,
+            "t_settle": doc["t_settle"]}
 
 
 def finished(job: Job, root: Path, cfg: Mapping[str, Any] | None = None) -> dict[str, Any] | None:
-    """The run's ``run.json`` document if the run is complete with the same configuration, else None."""
+    """The run's ``run.json`` document if the run is complete with the same configuration and judged
+    by the current metrics (it has ``t_settle`` and ``t_bound_parts``), else None."""
     p = root / job.rel_dir / "run.json"
     if not (p.is_file() and (p.parent / "trajectory.npz").is_file()):
         return None
@@ -159,6 +162,8 @@ def finished(job: Job, root: Path, cfg: Mapping[str, Any] | None = None) -> dict
     except (OSError, json.JSONDecodeError):
         return None
     if doc.get("config_digest") != config_digest(cfg if cfg is not None else job.config()):
+        return None
+    if "t_settle" not in doc or "t_bound_parts" not in doc:  # judged by an older t_bound: run it again
         return None
     return doc
 
@@ -246,7 +251,8 @@ def write_results(rows: Iterable[Mapping[str, Any]], path: str | Path) -> Path:
 
 
 def read_results(path: str | Path) -> list[dict[str, Any]]:
-    """results.csv back as typed rows (floats, ints, bools, None)."""
+    """results.csv back as typed rows (floats, ints, bools, None); a column of :data:`COLUMNS` the
+    file lacks (an older file: no ``t_settle``) is None in every row."""
     out = []
     with Path(path).open(newline="") as f:
         for r in csv.DictReader(f):
@@ -260,6 +266,8 @@ def read_results(path: str | Path) -> list[dict[str, Any]]:
                     row[k] = int(v)
                 else:
                     row[k] = v
+            for k in COLUMNS:
+                row.setdefault(k, None)
             out.append(row)
     return out
 

@@ -2,13 +2,20 @@
 
 Definitions: a cell is one system, task, planner, initial set (small or large, 11 runs) and scene.
 MAE is the mean over a cell's runs of |final error|; t_r and t_φ are the means over the runs
-that reached 1 px and 1° (the count is shown when some did not). A run's limit ratio is the
-maximum over ticks and joints of |commanded joint velocity| (or of its first or second finite
-difference over T_R: acceleration, jerk) divided by that joint's limit, so > 1 + 1e-6 means a
-joint limit was broken; a cell shows the worst over its runs. t_r / t_bound is the mean over the
-runs of t_r divided by the run's jerk-limited time-optimal bound t_bound: the camera and detector
-latency plus the shortest rest-to-rest time over the initial distance within the Cartesian
-velocity, acceleration and jerk limits (t_bound_φ the same for the initial rotation).
+that reached 1 px and 1° (first entries; the count is shown when some did not), t_settle the mean
+over the runs that settled (within 1 px and 1° from then to the end of the run). A run's limit
+ratio is the maximum over ticks and joints of |commanded joint velocity| (or of its first or
+second finite difference over T_R: acceleration, jerk) divided by that joint's limit, so
+> 1 + 1e-6 means a joint limit was broken; a cell shows the worst over its runs. t_settle /
+t_bound is the mean over the settled runs of t_settle divided by the run's time bound t_bound:
+the first detection's landing plus the longest jerk-limited rest-to-rest time of the move (the
+translation and the rotation under the Cartesian limits, each joint home to final under its own;
+see :func:`ravs_joint.sim.metrics.time_bound`). A planner that keeps both limit sets cannot reach
+the exact target at rest before t_bound; within the 1 px / 1° tolerance it may settle a little
+earlier (the time-optimal move is inside the tolerance for the last ~0.15 s of a rotation on the
+UR5e), so a ratio slightly below 1 is at the bound. One that breaks them (``cartesian``,
+``ibvs``) may go lower. t_φ / t_bound_φ (the landing plus the rotation part alone) is a first
+entry over a rest-to-rest time, not a bound.
 """
 
 from __future__ import annotations
@@ -33,22 +40,23 @@ def select(rows: Iterable[Mapping[str, Any]], **where: Any) -> list[Mapping[str,
 
 
 def cell_stats(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
-    """MAE, mean times (and how many runs reached them), worst ratios, t_r / t_bound of some runs."""
+    """MAE, mean times (and how many runs reached them), worst ratios, t_settle / t_bound of the
+    settled runs (rows without ``t_settle``, from an older results.csv, count as not settled)."""
     if not rows:
         return {"n": 0}
     out: dict[str, Any] = {"n": len(rows), "converged": sum(bool(r["converged"]) for r in rows)}
     for m in ("dx_mm", "dy_mm", "dphi_deg"):
         out[m] = float(np.mean([abs(r[m]) for r in rows]))
         out[f"max_{m}"] = float(np.max([abs(r[m]) for r in rows]))
-    for m in ("t_r", "t_phi"):
-        vals = [r[m] for r in rows if r[m] is not None]
+    for m in ("t_r", "t_phi", "t_settle"):
+        vals = [r[m] for r in rows if r.get(m) is not None]
         out[m] = float(np.mean(vals)) if vals else None
         out[f"n_{m}"] = len(vals)
     for m in ("ratio_v", "ratio_a", "ratio_j"):
         out[m] = float(np.max([r[m] for r in rows]))
     out["position_ok"] = all(bool(r["position_ok"]) for r in rows)
-    rb = [r["t_r"] / r["t_bound"] for r in rows if r["t_r"] is not None and r["t_bound"]]
-    out["t_r_over_bound"] = float(np.mean(rb)) if rb else None
+    sb = [r["t_settle"] / r["t_bound"] for r in rows if r.get("t_settle") is not None and r["t_bound"]]
+    out["t_settle_over_bound"] = float(np.mean(sb)) if sb else None
     pb = [r["t_phi"] / r["t_bound_phi"] for r in rows if r["t_phi"] is not None and r["t_bound_phi"] and r["t_bound_phi"] > 0.05]
     out["t_phi_over_bound"] = float(np.mean(pb)) if pb else None
     return out
@@ -78,7 +86,7 @@ def _cell(stats: Mapping[str, Any], metric: str, paper: Mapping[str, float] | No
         return "–"
     digits = 3 if metric in ("dx_mm", "dy_mm", "dphi_deg") else 2
     txt = _num(stats[metric], digits)
-    if metric in ("t_r", "t_phi") and stats[f"n_{metric}"] < stats["n"]:
+    if metric in ("t_r", "t_phi", "t_settle") and stats[f"n_{metric}"] < stats["n"]:
         txt += f" ({stats[f'n_{metric}']}/{stats['n']})"
     if paper is not None:
         txt += f" ({paper[metric]:.2f})"
@@ -99,10 +107,11 @@ def paper_table(rows: Sequence[Mapping[str, Any]], task: str, planner: str, syst
     for m, label in METRIC_LABELS.items():
         cells = [_cell(st, m, table.get((sy, ini, sc))) for sy, ini, sc, st in stats]
         lines.append(f"| {label} | " + " | ".join(cells) + " |")
+    lines.append("| t_settle [s] | " + " | ".join(_cell(st, "t_settle", None) for *_, st in stats) + " |")
     lines.append("| converged | " + " | ".join(f"{st['converged']}/{st['n']}" if st.get("n") else "–" for *_, st in stats) + " |")
     lines.append("| worst ratio v / a / j | " + " | ".join(
         f"{st['ratio_v']:.2f} / {st['ratio_a']:.2f} / {st['ratio_j']:.3g}" if st.get("n") else "–" for *_, st in stats) + " |")
-    lines.append("| t_r / t_bound | " + " | ".join(_num(st.get("t_r_over_bound")) for *_, st in stats) + " |")
+    lines.append("| t_settle / t_bound | " + " | ".join(_num(st.get("t_settle_over_bound")) for *_, st in stats) + " |")
     return "\n".join(lines)
 
 
@@ -164,9 +173,9 @@ def table_iv(rows: Sequence[Mapping[str, Any]], planners: Sequence[str], system:
 
 def limits_table(rows: Sequence[Mapping[str, Any]], systems: Sequence[str], planners: Sequence[str],
                  tasks: Sequence[str]) -> str:
-    """Worst velocity / acceleration / jerk ratio and mean t_r / t_bound, t_φ / t_bound_φ per cell and planner."""
+    """Worst velocity / acceleration / jerk ratio and mean t_settle / t_bound, t_φ / t_bound_φ per cell and planner."""
     lines = ["| system | task | initial | scene | planner | runs | worst v | worst a | worst j | positions ok | "
-             "t_r / t_bound | t_φ / t_bound_φ |", "|" + "---|" * 12]
+             "t_settle / t_bound | t_φ / t_bound_φ |", "|" + "---|" * 12]
     for system in systems:
         for task in tasks:
             for ini, scene in CELLS:
@@ -176,7 +185,7 @@ def limits_table(rows: Sequence[Mapping[str, Any]], systems: Sequence[str], plan
                         continue
                     lines.append(f"| {SYSTEM_NAMES.get(system, system)} | {task} | {ini} | {scene} | {pl} | {st['n']} | "
                                  f"{_ratio(st['ratio_v'])} | {_ratio(st['ratio_a'])} | {_ratio(st['ratio_j'])} | "
-                                 f"{'yes' if st['position_ok'] else '**no**'} | {_num(st['t_r_over_bound'])} | "
+                                 f"{'yes' if st['position_ok'] else '**no**'} | {_num(st['t_settle_over_bound'])} | "
                                  f"{_num(st['t_phi_over_bound'])} |")
     return "\n".join(lines)
 
@@ -198,8 +207,10 @@ def paper_report(rows: Sequence[Mapping[str, Any]], header: Mapping[str, Any], p
             "Cells give **ours (paper's)**. MAE over the cell's runs of |final error|; t_r, t_φ mean times to 1 px and "
             "1° (runs that reached it, when not all did); ratios are the worst over the cell's runs of the commanded "
             "joint velocity, acceleration and jerk over their limits (acceleration and jerk as finite differences of the "
-            "commanded velocity over T_R; > 1 breaks a limit); t_r / t_bound against the jerk-limited time-optimal "
-            "bound.", ""]
+            "commanded velocity over T_R; > 1 breaks a limit); t_settle: the time from which the error stays within "
+            "1 px and 1° to the end (runs that settled); t_settle / t_bound against the time bound: the first "
+            "detection's landing plus the longest jerk-limited rest-to-rest time of the translation and rotation "
+            "(Cartesian limits) and of each joint (its own limits).", ""]
     for task in tasks:
         for pl in planners:
             out += [f"## {TASK_TITLES.get(task, task)}, planner `{pl}`", "", paper_table(rows, task, pl, systems), ""]
