@@ -132,7 +132,7 @@ class ServoCore:
         """
         t = self.target
         err = None if obb is None else image_errors(obb.center, obb.angle, self._xi, t.phi_target, t.period)
-        r_nf, phi_nf, aligned = self.frontend.update(err)
+        r_nf, phi_nf, aligned, at_rest = self.frontend.update(err)
         self.history.push(t_now, q)
         result = self.planner.replan(ReplanInput(t_now, q, qd, r_nf, phi_nf, obb, t_capture, self.history.at(t_capture)))
         statuses = set(result.statuses)
@@ -140,6 +140,8 @@ class ServoCore:
             statuses.add(Status.DETECTION_LOST)
         if aligned:
             statuses.add(Status.ALIGNED)
+        if at_rest:
+            statuses.add(Status.AT_REST)
         self.events.update(t_now, statuses, result.details)
         self.detections.append((t_capture, obb))
         self.replans += 1

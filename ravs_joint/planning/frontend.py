@@ -8,7 +8,7 @@ the targets decay to rest over N frames instead of jumping.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 import numpy as np
 
 from ..config import Params, at_least, non_negative, param, positive
@@ -32,6 +32,11 @@ class ServoParams(Params):
         aligned_tol_px: ``‖r‖`` at or below which the direction counts as aligned (px).
         aligned_tol_rad: ``|e_φ|`` at or below which the orientation counts as aligned (rad).
         N: moving-average size, eq. (4)–(5).
+        rest_px: the noise band (px) of the *filtered* direction: once it and the filtered
+            orientation are within their bands the servo rests (zero direction) until either
+            leaves twice its band; 0 turns it off. A noise-aware aligned test: single detections
+            carry noise, their average far less.
+        rest_rad: the filtered orientation's band (rad).
     """
 
     SECTION = "servo"
@@ -40,30 +45,46 @@ class ServoParams(Params):
     aligned_tol_px: float = param(0.0, non_negative)
     aligned_tol_rad: float = param(0.0, non_negative)
     N: int = param(5, at_least(1))
+    rest_px: float = param(0.0, non_negative)
+    rest_rad: float = param(0.0, non_negative)
+
+
+class FrontEndOutput(NamedTuple):
+    """One detection through the front end: the filtered normalized direction ``r_nf`` (2,) and
+    orientation ``phi_nf``, whether the detection itself was ``aligned``, and whether the servo
+    rests (``at_rest``: the filtered error inside the noise band; then ``r_nf`` and ``phi_nf`` are 0)."""
+
+    r_nf: np.ndarray
+    phi_nf: float
+    aligned: bool
+    at_rest: bool = False
 
 
 class ServoFrontEnd:
-    """Normalization and MAVG filter of Algorithms 1–2; one instance per run."""
+    """Normalization and MAVG filter of Algorithms 1–2, and the rest band; one instance per run."""
 
     def __init__(self, params: ServoParams) -> None:
         if "auto" in (params.U_r, params.U_phi):
             raise ValueError("ServoFrontEnd needs numeric U_r and U_phi: resolve 'auto' first (servo.vicinity)")
         self.params = params
         self._mavg = MovingAverage(params.N, 3)
+        self._resting = False
 
-    def update(self, error: ServoError | None) -> tuple[np.ndarray, float, bool]:
-        """Push one detection's error (None when the target was not seen).
-
-        Returns:
-            ``(r_nf (2,), φ_nf, aligned)``: filtered normalized direction and orientation, and
-            whether this detection was within both aligned tolerances.
-        """
+    def update(self, error: ServoError | None) -> FrontEndOutput:
+        """Push one detection's error (None when the target was not seen)."""
         p = self.params
         if error is None:
             f = self._mavg.push(np.zeros(3))
-            return f[:2].copy(), float(f[2]), False
+            return FrontEndOutput(f[:2].copy(), float(f[2]), False, False)
         r_n = normalize_direction(error.r, p.U_r, p.aligned_tol_px)
         phi_n = normalize_orientation(error.e_phi, p.U_phi, p.aligned_tol_rad)
         f = self._mavg.push(np.array([r_n[0], r_n[1], phi_n]))
         aligned = bool(not r_n.any() and phi_n == 0.0)
-        return f[:2].copy(), float(f[2]), aligned
+        if p.rest_px > 0 or p.rest_rad > 0:
+            # inside the vicinities the filtered normalized values are the filtered errors over U
+            band = max(float(np.hypot(f[0], f[1])) * p.U_r / max(p.rest_px, 1e-12),
+                       abs(float(f[2])) * p.U_phi / max(p.rest_rad, 1e-12))
+            self._resting = band <= (2.0 if self._resting else 1.0)
+            if self._resting:
+                return FrontEndOutput(np.zeros(2), 0.0, aligned, True)
+        return FrontEndOutput(f[:2].copy(), float(f[2]), aligned, False)

@@ -30,12 +30,14 @@ class Status(enum.IntEnum):
     ALIGNED = 6
     #: Ruckig could not plan the segment (invalid state): the previous segment continues.
     PLAN_FAILED = 7
+    #: The filtered error is inside its noise band: the servo rests instead of chasing noise.
+    AT_REST = 8
 
 
 #: The order in which codes dominate: the first active one is "why the servo is not moving as
 #: planned" (a summary line shows it). Codes that stop the arm come before codes that slow it.
 DOMINANCE = (Status.PLAN_FAILED, Status.JOINT_LIMIT, Status.SINGULARITY, Status.DETECTION_LOST,
-             Status.VELOCITY_SCALED, Status.FALLBACK_RUCKIG, Status.ALIGNED)
+             Status.VELOCITY_SCALED, Status.FALLBACK_RUCKIG, Status.AT_REST, Status.ALIGNED)
 
 
 def dominant(active: Iterable[Status]) -> Status:

@@ -9,6 +9,8 @@ servo:                  # the paper's pipeline (it gives no values; these are ou
   aligned_tol_px: 0.0   # px, "0 if aligned" tolerance of eq. (2)
   aligned_tol_rad: 0.0  # rad, "0 if aligned" tolerance of eq. (3)
   N: 5                  # moving-average size, eq. (4)-(5)
+  rest_px: 0.0          # px: rest once the filtered direction is within this (and rest_rad), until it leaves twice it; 0 = off
+  rest_rad: 0.0         # rad: the filtered orientation's band
 
 planner:
   name: joint           # joint | cartesian | ibvs | joint-position
