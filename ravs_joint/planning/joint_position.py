@@ -29,7 +29,7 @@ from __future__ import annotations
 from collections import deque
 import numpy as np
 import pinocchio as pin
-from ruckig import ControlInterface, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
+from ruckig import ControlInterface, InputParameter, Ruckig, Synchronization, Trajectory
 
 from ..camera import Camera
 from ..robot import RobotModel
@@ -38,6 +38,7 @@ from .base import DiffIKParams, GuardParams, PositionParams, ReplanInput, Replan
 from .diffik import damped_pinv
 from .guard import PLAN_SLACK, LimitGuard
 from .position import camera_turn, goal_from_detection, goal_pose
+from .profiles import POSITION_SYNCS, AbsoluteSegment, calculate, cartesian_caps, duration, ruckig_1d
 from .segments import LineSegment, RestSegment, RuckigSegment, Segment, SumSegment
 from .status import Status
 
@@ -47,41 +48,6 @@ CARTESIAN_SHARE = 0.98
 RESIDUAL_SHARE = 0.1
 #: Above this share of the current motion across the new direction, one multi-joint trajectory is planned.
 CROSS_SHARE = 0.2
-
-
-class _Absolute(RuckigSegment):
-    """A position-interface Ruckig trajectory as a segment: displacements from its start ``origin``."""
-
-    def __init__(self, trajectory: Trajectory, origin: np.ndarray) -> None:
-        super().__init__(trajectory)
-        self.origin = origin
-
-    def state(self, tau: float):
-        p, v, a, j = super().state(tau)
-        if tau >= self.trajectory.duration:   # arrived: exactly at rest
-            v, a = np.zeros_like(v), np.zeros_like(a)
-        return p - self.origin, v, a, j
-
-    def velocity(self, tau: float) -> np.ndarray:
-        return self.state(tau)[1]
-
-
-def cartesian_caps(J: np.ndarray, u: np.ndarray, linear: float, angular: float) -> np.ndarray:
-    """Per-joint caps (nv,) so that moving along ``u`` (nv,) with ``|x_i| ≤ cap_i`` keeps the camera's
-    linear and angular rate (``J`` (6, nv) times the joint rate) within ``linear`` and ``angular``."""
-    norm_u = float(np.max(np.abs(u)))
-    if norm_u == 0.0:
-        return np.full(u.shape, np.inf)
-    u = u / norm_u
-    gains = (float(np.linalg.norm(J[:3] @ u)), float(np.linalg.norm(J[3:] @ u)))
-    s_max = min(lim / g if g > 0 else np.inf for lim, g in zip((linear, angular), gains))
-    return s_max * np.abs(u)
-
-
-def _code_of(exc: ValueError) -> int:
-    """Ruckig's result code from ``ValueError: -101 is not a valid Result``."""
-    head = str(exc).split()[0] if str(exc) else ""
-    return int(head) if head.lstrip("-").isdigit() else int(Result.Error)
 
 
 class JointPositionPlanner:
@@ -202,7 +168,7 @@ class JointPositionPlanner:
             out.details[Status.JOINT_LIMIT] = "braking: the trajectory would pass a position limit"
             return
         self._segment, self._t0 = seg, inp.t
-        self._t_end = inp.t + _duration(seg)
+        self._t_end = inp.t + duration(seg)
         self._planned = (position, psi)
 
     def _inverse_kinematics(self, q: np.ndarray, target: pin.SE3) -> tuple[np.ndarray, float, bool]:
@@ -241,7 +207,7 @@ class JointPositionPlanner:
         if dist > 1e-12:
             limits = [share * self._line_limit(J, u, joint, lin, ang) for joint, lin, ang in self._limit_sets()]
             limits[1] = max(limits[1], abs(along_a) * (1 + 1e-9))     # a start above the share: Ruckig's brake handles it
-            traj, code = _ruckig_1d(self._otg1, (0.0, along_v, along_a), dist, limits)
+            traj, code = ruckig_1d(self._otg1, (0.0, along_v, along_a), dist, limits)
             if traj is None:
                 return None, code, (lo, hi)
             ext = traj.position_extrema[0]
@@ -274,23 +240,11 @@ class JointPositionPlanner:
         caps = [np.maximum(np.minimum(joint, cartesian_caps(J, u, CARTESIAN_SHARE * lin, CARTESIAN_SHARE * ang)), floor)
                 for (joint, lin, ang), floor in zip(self._limit_sets(), (np.abs(v0), np.abs(a0) * (1 + 1e-9), 1e-6 * self.jmax))]
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = caps
-        code = None
-        for sync in (Synchronization.Phase, Synchronization.Time, Synchronization.No):
-            inp.synchronization = sync
-            traj = Trajectory(self.robot.nv)
-            try:
-                code = int(self._otg.calculate(inp, traj))
-            except RuckigError:
-                code = int(Result.Error)
-                continue
-            except ValueError as exc:
-                code = _code_of(exc)
-                continue
-            if code in (int(Result.Working), int(Result.Finished)):
-                ext = traj.position_extrema
-                low, high = np.array([e.min for e in ext]), np.array([e.max for e in ext])
-                return _Absolute(traj, angles), code, (low, high)
-        return None, code, (angles, angles)
+        traj, code = calculate(self._otg, inp, POSITION_SYNCS)
+        if traj is None:
+            return None, code, (angles, angles)
+        ext = traj.position_extrema
+        return AbsoluteSegment(traj, angles), code, (np.array([e.min for e in ext]), np.array([e.max for e in ext]))
 
     def _limit_sets(self):
         c = self.cartesian
@@ -322,37 +276,4 @@ class JointPositionPlanner:
         inp.max_acceleration = np.maximum(np.maximum(caps_a, 1e-6 * self.amax), np.abs(a) * (1 + 1e-9))
         caps_j = np.minimum(RESIDUAL_SHARE * self.jmax, cartesian_caps(J, u, k * self.cartesian.j_max, k * self.cartesian.zeta_max))
         inp.max_jerk = np.maximum(caps_j, 1e-6 * self.jmax)
-        traj = Trajectory(self.robot.nv)
-        try:
-            code = int(self._otg.calculate(inp, traj))
-        except RuckigError:
-            return None, int(Result.Error)
-        except ValueError as exc:
-            return None, _code_of(exc)
-        return (traj, code) if code in (int(Result.Working), int(Result.Finished)) else (None, code)
-
-
-def _duration(seg: Segment) -> float:
-    """How long a segment moves (s)."""
-    if isinstance(seg, SumSegment):
-        return max(_duration(seg.first), _duration(seg.second))
-    traj = getattr(seg, "trajectory", None)
-    return float(traj.duration) if traj is not None else 0.0
-
-
-def _ruckig_1d(otg: Ruckig, start: tuple[float, float, float], target: float,
-               limits: list[float]) -> tuple[Trajectory | None, int | None]:
-    """A 1-D Ruckig position trajectory from ``start`` (s, ṡ, s̈) to ``target`` at rest within
-    ``limits`` (velocity, acceleration, jerk)."""
-    inp = InputParameter(1)
-    inp.current_position, inp.current_velocity, inp.current_acceleration = [start[0]], [start[1]], [start[2]]
-    inp.target_position, inp.target_velocity, inp.target_acceleration = [target], [0.0], [0.0]
-    inp.max_velocity, inp.max_acceleration, inp.max_jerk = [limits[0]], [limits[1]], [limits[2]]
-    traj = Trajectory(1)
-    try:
-        code = int(otg.calculate(inp, traj))
-    except RuckigError:
-        return None, int(Result.Error)
-    except ValueError as exc:
-        return None, _code_of(exc)
-    return (traj, code) if code in (int(Result.Working), int(Result.Finished)) else (None, code)
+        return calculate(self._otg, inp)
