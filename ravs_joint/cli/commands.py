@@ -173,6 +173,16 @@ def _int_list(text: str | None, what: str) -> list[int] | None:
         raise ConfigError(f"{what}: expected comma-separated integers, got {text!r}") from None
 
 
+def _bench_speed(a: argparse.Namespace, common: dict[str, Any]) -> dict[str, Path]:
+    from ..experiments.speed import DEFAULT_V, bench_speed
+    try:
+        speeds = [float(x) for x in a.v.split(",") if x.strip() != ""] if a.v else list(DEFAULT_V)
+    except ValueError:
+        raise ConfigError(f"--v: expected comma-separated speeds in m/s, got {a.v!r}") from None
+    robots = [x for x in a.robots.split(",") if x.strip()] if a.robots else None
+    return bench_speed(a.out, speeds=speeds, robots=robots, planners=a.planners.split(","), seed=a.seed or 0, **common)
+
+
 def cmd_bench(a: argparse.Namespace) -> int:
     from ..experiments.bench import bench_paper, bench_transfer
     from ..progress import progress_bar
@@ -186,6 +196,8 @@ def cmd_bench(a: argparse.Namespace) -> int:
     if a.bench_command == "paper":
         planners = a.planners.split(",") if a.planners else None
         paths = bench_paper(a.out, config=a.config, planners=planners, quick=a.quick, seed=a.seed, **common)
+    elif a.bench_command == "speed":
+        paths = _bench_speed(a, common)
     else:
         if a.quick and indices is None:
             common["indices"] = [0, 4, 8]

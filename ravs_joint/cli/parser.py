@@ -59,6 +59,25 @@ def run_kwargs(a: argparse.Namespace) -> dict[str, Any]:
                 planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed, overrides=a.overrides)
 
 
+def speed_args(bsub: Any) -> None:
+    """``bench speed``: v_max x robots x planners x initial errors, the oracle detector."""
+    q = bsub.add_parser("speed", help="v_max sweep (the other Cartesian limits scaled with it, capped by the joint limits) "
+                                      "x robots x planners x initial errors, oracle detector")
+    q.add_argument("--v", default=None, help="comma-separated linear speeds v_max, m/s (default 0.05,0.1,0.2,0.3,0.5)")
+    q.add_argument("--robots", default=None, help="comma-separated ROBOT or ROBOT:CAMERA (default "
+                                                  "ur5e,lrmate200id7l:aca2040,panda,xarm7; camera d435 unless given)")
+    q.add_argument("--planners", default="joint,cartesian,ibvs,joint-position",
+                   help="comma-separated (default joint,cartesian,ibvs,joint-position)")
+    q.add_argument("--indices", default=None, help="runs of each initial set, small and large (default 2,7)")
+    q.add_argument("--duration", type=float, default=8.0, help="seconds per run (default 8)")
+    q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
+    q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
+                   help="override a value of every run (after the sweep's own limits)")
+    q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
+    q.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ravs-joint", description="Robot-agnostic visual servoing with joint-space planning.")
     p.add_argument("--version", action="version", version=f"ravs-joint {__version__}")
@@ -119,7 +138,7 @@ def build_parser() -> argparse.ArgumentParser:
     dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")
     dt.add_argument("--quiet", action="store_true")
 
-    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV) and transfer (every robot)")
+    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV), transfer (every robot), speed (v_max sweep)")
     bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=_Parser)
     bp = bsub.add_parser("paper", help="the paper's grid (2 systems x 2 tasks x 2 scenes x 2 sets x 11 runs) per planner")
     bp.add_argument("--quick", action="store_true", help="one run per cell (index 8 of each set)")
@@ -142,6 +161,7 @@ def build_parser() -> argparse.ArgumentParser:
                        help="override a value of every run (after the configuration's own)")
         q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
         q.add_argument("--quiet", action="store_true", help="no progress bar")
+    speed_args(bsub)
 
     d = sub.add_parser("demo", help="UR5e, dsub, large initial error, both planners side by side")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")

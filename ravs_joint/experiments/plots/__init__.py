@@ -13,6 +13,7 @@ canvas, without pyplot: importing this package chooses no backend and changes no
 - :func:`run_progression`: one run's normalized directions, pixel error and ground-truth errors;
 - :func:`joint_limits`: commanded joint velocity, acceleration and jerk over their limits;
 - :func:`transfer_summary`: success, MAE, t_r and worst jerk ratio per robot and planner;
+- :func:`speed_plots`: ``bench speed``'s median t_settle against v_max per planner and robot;
 - :func:`all_plots`: the paper report's figures for whatever the rows hold (a failing figure
   raises :class:`FigureError`).
 
@@ -33,7 +34,8 @@ from .grid import both_systems_profiles, error_boxplots, initial_errors, transfe
 from .per_run import joint_limits, joint_limits_figure, run_progression
 from .report_figures import FigureError, all_plots, pick_run
 from .runs import detection_series, limit_ratio_series, load_run, load_trajectory
+from .speed import speed_figure, speed_plots
 
 __all__ = ["DPI", "FigureError", "all_plots", "both_systems_profiles", "detection_series", "error_boxplots",
            "initial_errors", "joint_limits", "joint_limits_figure", "limit_ratio_series", "load_run", "load_trajectory",
-           "pick_run", "run_progression", "transfer_summary"]
+           "pick_run", "run_progression", "speed_figure", "speed_plots", "transfer_summary"]

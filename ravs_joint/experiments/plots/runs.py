@@ -95,11 +95,11 @@ def detection_series(run: Mapping[str, Any], traj: Mapping[str, np.ndarray]) -> 
     for k in range(m):
         cx, cy, _, _, angle, _ = obb[k]
         if not (np.isfinite(cx) and np.isfinite(cy) and np.isfinite(angle)):
-            out["r_nf"][k], out["phi_nf"][k], _ = front.update(None)
+            out["r_nf"][k], out["phi_nf"][k] = front.update(None)[:2]
             continue
         e = image_errors(np.array([cx, cy]), angle, target, phi_t, period)
         out["r_n"][k] = normalize_direction(e.r, params.U_r, params.aligned_tol_px)
         out["phi_n"][k] = normalize_orientation(e.e_phi, params.U_phi, params.aligned_tol_rad)
         out["px"][k] = float(np.hypot(*e.r))
-        out["r_nf"][k], out["phi_nf"][k], _ = front.update(e)
+        out["r_nf"][k], out["phi_nf"][k] = front.update(e)[:2]
     return out
