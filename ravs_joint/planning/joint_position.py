@@ -38,12 +38,12 @@ from .base import DiffIKParams, GuardParams, PositionParams, ReplanInput, Replan
 from .diffik import damped_pinv
 from .guard import PLAN_SLACK, LimitGuard
 from .position import camera_turn, goal_from_detection, goal_pose
-from .profiles import POSITION_SYNCS, AbsoluteSegment, calculate, cartesian_caps, duration, ruckig_1d
+from .profiles import POSITION_SYNCS, AbsoluteSegment, calculate, cartesian_caps, duration, ruckig_1d, sampled_displacement
 from .segments import LineSegment, RestSegment, RuckigSegment, Segment, SumSegment
 from .status import Status
 
 #: Share of the Cartesian limits the joint limits are capped to (room for J changing on the way).
-CARTESIAN_SHARE = 0.98
+CARTESIAN_SHARE = 0.95
 #: Share of every limit given to braking what the current motion has across the new direction.
 RESIDUAL_SHARE = 0.1
 #: Above this share of the current motion across the new direction, one multi-joint trajectory is planned.
@@ -114,13 +114,23 @@ class JointPositionPlanner:
             tol_p = max(self.params.replan_mm * 1e-3, 3.0 * float(np.linalg.norm(positions.std(axis=0))) / np.sqrt(n))
             tol_psi = max(np.radians(self.params.replan_deg), 3.0 * float(turns.std()) / np.sqrt(n))
             shift, turn = float(np.linalg.norm(position - self._planned[0])), abs(psi - self._planned[1])
-            if shift <= tol_p and turn <= tol_psi:
+            if shift <= tol_p and turn <= tol_psi and not self._arrived_off(inp, tol_p, tol_psi):
                 return out
             # a small correction waits for the arm to arrive, then starts from rest (a straight line)
             if inp.t < self._t_end and shift <= 1e-3 * self.params.defer_mm and turn <= np.radians(self.params.defer_deg):
                 return out
         self._plan(inp, position, psi, out)
         return out
+
+    def _arrived_off(self, inp: ReplanInput, tol_p: float, tol_psi: float) -> bool:
+        """True once the arm has arrived and the camera is not where the plan was to take it
+        (what the robot integrated, or a lag, can end off the planned goal)."""
+        if inp.t < self._t_end or self._planned is None:
+            return False
+        pose = self.robot.camera_pose(inp.q)
+        off = float(np.linalg.norm(pose.translation - self._planned[0]))
+        turn = abs(camera_turn(pose.rotation, self.reference.rotation) - self._planned[1])
+        return off > tol_p or turn > tol_psi
 
     def _add_goal(self, inp: ReplanInput) -> None:
         q_c = inp.q_capture if inp.q_capture is not None else inp.q
@@ -197,35 +207,88 @@ class JointPositionPlanner:
         their sum keeps both limit sets. Returns the segment (None if Ruckig cannot plan), Ruckig's
         code, and the lowest and highest joint positions (nv,) on the way."""
         J = self.robot.camera_jacobian(q)
-        delta = goal - angles
-        dist = float(np.linalg.norm(delta))
-        u = delta / dist if dist > 1e-12 else np.zeros_like(delta)
-        along_v, along_a = float(u @ v0), float(u @ a0)
-        share = 1.0 - RESIDUAL_SHARE
-        line, code = None, None
-        lo = hi = np.zeros_like(delta)
-        if dist > 1e-12:
+        target, brake, code = goal, None, None
+        for _ in range(3):   # the line aims where the braking across it does not take the arm
+            delta = target - angles
+            norm = float(np.linalg.norm(delta))
+            u = delta / norm if norm > 1e-12 else np.zeros_like(delta)
+            v_perp, a_perp = v0 - float(u @ v0) * u, a0 - float(u @ a0) * u
+            if np.linalg.norm(v_perp) > CROSS_SHARE * np.linalg.norm(v0) or \
+                    np.linalg.norm(a_perp) > CROSS_SHARE * np.linalg.norm(a0):
+                return self._joint_trajectory(J, angles, v0, a0, goal)
+            brake, shift = None, np.zeros_like(goal)
+            if max(np.max(np.abs(v_perp)), np.max(np.abs(a_perp))) > 1e-12:
+                brake, code = self._brake_across(J, v_perp, a_perp)
+                if brake is None:
+                    return None, code, (angles, angles)
+                shift = sampled_displacement(brake, self.T_R)
+            if np.max(np.abs(goal - shift - target)) <= 1e-10:
+                break
+            target = goal - shift
+        dist = float(u @ (target - angles))
+        lo = hi = np.zeros_like(goal)
+        line = None
+        if abs(dist) > 1e-12:
+            share = 1.0 - RESIDUAL_SHARE
             limits = [share * self._line_limit(J, u, joint, lin, ang) for joint, lin, ang in self._limit_sets()]
+            along_a = float(u @ a0)
             limits[1] = max(limits[1], abs(along_a) * (1 + 1e-9))     # a start above the share: Ruckig's brake handles it
-            traj, code = ruckig_1d(self._otg1, (0.0, along_v, along_a), dist, limits)
+            start = (0.0, float(u @ v0), along_a)
+            traj, code1 = self._line_profile(start, dist, limits)
+            for _ in range(2):   # the camera's own rates along the planned line, measured: J changes on the way
+                over = self._camera_excess(q, u, traj) if traj is not None else None
+                if over is None or max(over) <= 1.0:
+                    break
+                limits = [lim / max(1.0, o) for lim, o in zip(limits, over)]
+                limits[1] = max(limits[1], abs(along_a) * (1 + 1e-9))
+                traj, code1 = self._line_profile(start, dist, limits)
             if traj is None:
-                return None, code, (lo, hi)
+                return None, code1, (angles, angles)
+            code = code1
             ext = traj.position_extrema[0]
             line = LineSegment(traj, u)
             lo, hi = np.minimum(u * ext.min, u * ext.max), np.maximum(u * ext.min, u * ext.max)
-        v_perp, a_perp = v0 - along_v * u, a0 - along_a * u
-        if np.linalg.norm(v_perp) > CROSS_SHARE * np.linalg.norm(v0) or np.linalg.norm(a_perp) > CROSS_SHARE * np.linalg.norm(a0):
-            return self._joint_trajectory(J, angles, v0, a0, goal)
-        if max(np.max(np.abs(v_perp)), np.max(np.abs(a_perp))) <= 1e-12:
-            return (line or RestSegment(self.robot.nv)), code, (angles + lo, angles + hi)
-        brake, code2 = self._brake_across(J, v_perp, a_perp)
         if brake is None:
-            return None, code2, (lo, hi)
+            return (line or RestSegment(self.robot.nv)), code, (angles + lo, angles + hi)
         ext = brake.position_extrema
         lo = lo + np.array([e.min for e in ext])
         hi = hi + np.array([e.max for e in ext])
         seg = RuckigSegment(brake) if line is None else SumSegment(line, RuckigSegment(brake))
-        return seg, code if code is not None else code2, (angles + lo, angles + hi)
+        return seg, code, (angles + lo, angles + hi)
+
+    def _camera_excess(self, q: np.ndarray, u: np.ndarray, traj: Trajectory) -> list[float]:
+        """How far the camera's speed, acceleration and jerk along the planned line exceed their
+        limits, as factors (velocity, acceleration, jerk; ≤ 1 within): the commanded twist
+        ``J(q_k) u ṡ_k`` at every tick, its finite differences, against the Cartesian limits
+        (linear and angular, the larger counts), with ``CARTESIAN_SHARE`` of room kept."""
+        ticks = np.arange(int(np.ceil(traj.duration / self.T_R)) + 2) * self.T_R
+        twist = np.zeros((ticks.size, 6))
+        for k, t in enumerate(ticks):
+            p, v, _ = (float(x[0]) for x in traj.at_time(float(t)))
+            twist[k] = self.robot.camera_jacobian(self.robot.integrate(q, u * p)) @ (u * v)
+        c, k = self.cartesian, CARTESIAN_SHARE
+        ratios = []
+        for order, (lin, ang) in enumerate(((c.v_max, c.w_max), (c.a_max, c.alpha_max), (c.j_max, c.zeta_max))):
+            x = np.diff(twist, n=order, axis=0) / self.T_R**order if order else twist
+            ratios.append(max(float(np.max(np.linalg.norm(x[:, :3], axis=1))) / (k * lin),
+                              float(np.max(np.linalg.norm(x[:, 3:], axis=1))) / (k * ang)))
+        return ratios
+
+    def _line_profile(self, start: tuple[float, float, float], dist: float, limits: list[float]):
+        """The 1-D profile along the line whose velocities, *as the robot integrates them* (one
+        sample per T_R held for the period), add up to ``dist``: at a coarse T_R and a high jerk
+        that sum differs from the profile's integral, so the target is corrected by the difference
+        (twice: it converges fast)."""
+        target = dist
+        for _ in range(3):
+            traj, code = ruckig_1d(self._otg1, start, target, limits)
+            if traj is None:
+                return None, code
+            moved = float(sampled_displacement(traj, self.T_R)[0])
+            if abs(moved - dist) <= 1e-9:
+                break
+            target += dist - moved
+        return traj, code
 
     def _joint_trajectory(self, J: np.ndarray, angles: np.ndarray, v0: np.ndarray, a0: np.ndarray,
                           goal: np.ndarray) -> tuple[Segment | None, int | None, tuple[np.ndarray, np.ndarray]]:
@@ -240,9 +303,14 @@ class JointPositionPlanner:
         caps = [np.maximum(np.minimum(joint, cartesian_caps(J, u, CARTESIAN_SHARE * lin, CARTESIAN_SHARE * ang)), floor)
                 for (joint, lin, ang), floor in zip(self._limit_sets(), (np.abs(v0), np.abs(a0) * (1 + 1e-9), 1e-6 * self.jmax))]
         inp.max_velocity, inp.max_acceleration, inp.max_jerk = caps
-        traj, code = calculate(self._otg, inp, POSITION_SYNCS)
-        if traj is None:
-            return None, code, (angles, angles)
+        for _ in range(3):   # aim so that the velocities as the robot integrates them end at the goal
+            traj, code = calculate(self._otg, inp, POSITION_SYNCS)
+            if traj is None:
+                return None, code, (angles, angles)
+            miss = goal - angles - sampled_displacement(traj, self.T_R)
+            if np.max(np.abs(miss)) <= 1e-9:
+                break
+            inp.target_position = np.asarray(inp.target_position) + miss
         ext = traj.position_extrema
         return AbsoluteSegment(traj, angles), code, (np.array([e.min for e in ext]), np.array([e.max for e in ext]))
 

@@ -87,3 +87,11 @@ def ruckig_1d(otg: Ruckig, start: tuple[float, float, float], target: float,
     inp.target_position, inp.target_velocity, inp.target_acceleration = [target], [0.0], [0.0]
     inp.max_velocity, inp.max_acceleration, inp.max_jerk = [limits[0]], [limits[1]], [limits[2]]
     return calculate(otg, inp)
+
+
+def sampled_displacement(traj: Trajectory, T_R: float) -> np.ndarray:
+    """What the robot moves (per DoF) following ``traj``: its velocity sampled every ``T_R`` (s) from
+    the start and held for the period, summed, until the trajectory's end (not the continuous
+    integral: at a coarse T_R and a high jerk the two differ)."""
+    ticks = np.arange(int(np.ceil(traj.duration / T_R)) + 1) * T_R
+    return T_R * np.sum([np.asarray(traj.at_time(float(t))[1], dtype=float) for t in ticks], axis=0)
