@@ -138,12 +138,16 @@ def build_parser() -> argparse.ArgumentParser:
     dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")
     dt.add_argument("--quiet", action="store_true")
 
-    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV), transfer (every robot), speed (v_max sweep)")
+    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV), transfer (every robot), speed (v_max sweep); compute (costs)")
     bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=_Parser)
     bp = bsub.add_parser("paper", help="the paper's grid (2 systems x 2 tasks x 2 scenes x 2 sets x 11 runs) per planner")
     bp.add_argument("--quick", action="store_true", help="one run per cell (index 8 of each set)")
     bp.add_argument("--planners", default=None, help="comma-separated: joint, joint-position, cartesian, ibvs (default: the configuration's, joint,cartesian)")
     bp.add_argument("--config", default="paper", help="bench configuration name or YAML (default: paper, the reproduction configuration)")
+    bc = bsub.add_parser("compute", help="what the loop costs: per-detection planning (6, 7, 12 DoF), detectors, renderer, "
+                                         "real-time factors of a 20-s run (oracle; cnn in clutter)")
+    bc.add_argument("--json", default=None, metavar="FILE", help="also write the figures to FILE (JSON)")
+    bc.add_argument("--quick", action="store_true", help="few samples and 2-s runs (a smoke test)")
     bt = bsub.add_parser("transfer", help="the dsub task with the same weights on every robot config, small and large errors")
     bt.add_argument("--robots", default=None, help=f"comma-separated robot configs (default all: {', '.join(available('robots'))})")
     bt.add_argument("--planners", default="joint,cartesian", help="comma-separated (default joint,cartesian)")

@@ -68,27 +68,30 @@ def run_loop(core: ServoCore, driver: RobotDriver, source: FrameSource, detector
     qd_cmd = np.zeros((n_ticks, state.qd.shape[0]))
     seconds: list[float] = []
     pending: deque = deque()
+    # bound once: the loop runs every tick (thousands a second of simulated time)
+    read_state, send_velocity, next_capture, command = driver.read_state, driver.send_velocity, source.next_capture, core.command
+    clock, latency = time.perf_counter, timing.latency
     for k in range(n_ticks):
         if k:
-            state = driver.read_state()
+            state = read_state()
         t = state.t
-        while (t_next := source.next_capture()) is not None and t_next <= t + TICK_EPS:
+        while (t_next := next_capture()) is not None and t_next <= t + TICK_EPS:
             frame = source.grab()
             if frame is None:
                 break
-            w0 = time.perf_counter()
+            w0 = clock()
             obb = detector.detect_frame(frame)
-            seconds.append(time.perf_counter() - w0)
+            seconds.append(clock() - w0)
             if on_frame is not None:
                 on_frame(frame, obb)
-            pending.append((frame.t_capture + timing.latency, frame.t_capture, obb))
+            pending.append((frame.t_capture + latency, frame.t_capture, obb))
         while pending and pending[0][0] <= t + TICK_EPS:
             _, t_capture, obb = pending.popleft()
             core.on_detection(t_capture, t, state.q, state.qd, obb)
-        qd = core.command(t, state.q, state.qd)
+        qd = command(t, state.q, state.qd)
         if on_tick is not None:
             on_tick(state, qd)
         t_hist[k], qd_cmd[k] = t, qd
-        driver.send_velocity(qd)
+        send_velocity(qd)
     driver.stop()
     return LoopRecord(t_hist, qd_cmd, np.asarray(seconds))

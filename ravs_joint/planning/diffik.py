@@ -4,7 +4,8 @@
   the damping raised smoothly as the smallest singular value falls below a threshold
   (Nakamura & Hanafusa; Chiaverini): ``λ² = λ_max² (1 − (σ_min/ε)²)`` for ``σ_min < ε``.
 * :func:`hold_twist` — the camera's uncommanded DoF (height along the table normal, tilt about
-  x and y) driven back to their start values, so long runs do not drift.
+  x and y) driven back to their start values, so long runs do not drift (:func:`held_parts`: the
+  same from the poses' arrays, in two parts).
 * :func:`joint_limit_gradient` — a null-space velocity away from the joint limits on redundant
   arms.
 * :func:`camera_twist_to_joints` — the servoed twist with the held DoF, through the damped
@@ -18,17 +19,22 @@ Units: J is (6, n) with rows m/s and rad/s per rad/s of joint velocity.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
 
 import numpy as np
 import pinocchio as pin
+
+try:   # numpy.linalg's LAPACK gufunc (private; numpy 2's name): numpy.linalg.svd calls the same one
+    from numpy.linalg import _umath_linalg
+    _SVD_S = getattr(_umath_linalg, "svd_s", None)
+except ImportError:  # pragma: no cover - a numpy without the private module
+    _SVD_S = None
 
 from ..robot import RobotModel
 from .base import DiffIKParams
 from .status import Status
 
 
-@dataclass(frozen=True)
 class DampedInverse:
     """Result of :func:`damped_pinv`.
 
@@ -36,13 +42,34 @@ class DampedInverse:
         pinv: (n, 6) damped pseudo-inverse.
         sigma_min: smallest singular value of J (of the min(6, n) ones).
         damping: λ used (same units as σ).
-        null: (n, n) null-space projector ``I − J⁺ J`` (zero-ish for n ≤ 6).
+        null: (n, n) null-space projector ``I − J⁺ J`` (zero-ish for n ≤ 6), computed when first read.
     """
 
-    pinv: np.ndarray
-    sigma_min: float
-    damping: float
-    null: np.ndarray
+    __slots__ = ("pinv", "sigma_min", "damping", "_J", "_null")
+
+    def __init__(self, pinv: np.ndarray, sigma_min: float, damping: float, J: np.ndarray) -> None:
+        self.pinv, self.sigma_min, self.damping, self._J, self._null = pinv, sigma_min, damping, J, None
+
+    @property
+    def null(self) -> np.ndarray:
+        if self._null is None:
+            self._null = np.eye(self._J.shape[1]) - self.pinv @ self._J
+        return self._null
+
+
+def _svd(a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``numpy.linalg.svd(a, full_matrices=False)`` of a real (6, n) matrix: its LAPACK call
+    (gesdd) without the Python wrapper, the same numbers. A call that fails (a matrix that is not
+    finite; the gufunc then fills its outputs with NaN and numpy warns) goes through the wrapper,
+    which raises ``LinAlgError`` as before."""
+    if _SVD_S is not None:
+        try:
+            U, s, Vt = _SVD_S(a, signature="d->ddd")
+        except (TypeError, ValueError):   # pragma: no cover - another numpy's gufunc signature
+            U = s = Vt = None
+        if s is not None and s[0] == s[0]:
+            return U, s, Vt
+    return tuple(np.linalg.svd(a, full_matrices=False))  # type: ignore[return-value]
 
 
 def damped_pinv(J: np.ndarray, epsilon: float, lambda_max: float, weights: np.ndarray | None = None) -> DampedInverse:
@@ -58,21 +85,21 @@ def damped_pinv(J: np.ndarray, epsilon: float, lambda_max: float, weights: np.nd
     J = np.asarray(J, dtype=float)
     if J.ndim != 2 or J.shape[0] != 6:
         raise ValueError(f"J must have shape (6, n), got {J.shape}")
-    W = np.ones(6) if weights is None else np.asarray(weights, dtype=float)
-    if W.shape != (6,):
+    W = None if weights is None else np.asarray(weights, dtype=float)
+    if W is not None and W.shape != (6,):
         raise ValueError(f"weights must have shape (6,), got {W.shape}")
-    Jw = J * W[:, None]
-    U, s, Vt = np.linalg.svd(Jw, full_matrices=False)  # U (6,r), s (r,), Vt (r,n)
+    if W is not None and (W == 1.0).all():
+        W = None                                        # x * 1.0 == x: the same numbers, fewer operations
+    Jw = J if W is None else J * W[:, None]
+    U, s, Vt = _svd(Jw)  # U (6,r), s (r,), Vt (r,n)
     sigma_min = float(s[-1]) if s.size else 0.0
     lam2 = 0.0
     if sigma_min < epsilon:
         lam2 = lambda_max**2 * (1.0 - (sigma_min / epsilon) ** 2)
-    inv_s = s / (s**2 + lam2)
+    inv_s = s / (s**2 + lam2) if lam2 else s / s**2      # s² + 0.0 is s² (s² is never -0.0)
     pinv_w = (Vt.T * inv_s) @ U.T  # (n, 6)
-    pinv = pinv_w * W[None, :]
-    n = J.shape[1]
-    null = np.eye(n) - pinv @ J
-    return DampedInverse(pinv, sigma_min, float(np.sqrt(lam2)), null)
+    pinv = pinv_w if W is None else pinv_w * W[None, :]
+    return DampedInverse(pinv, sigma_min, math.sqrt(lam2), J)
 
 
 def hold_twist(pose: pin.SE3, reference: pin.SE3, gain_height: float, gain_tilt: float) -> np.ndarray:
@@ -87,13 +114,22 @@ def hold_twist(pose: pin.SE3, reference: pin.SE3, gain_height: float, gain_tilt:
         reference: camera pose whose height and tilt are held (the start pose).
         gain_height, gain_tilt: proportional gains (1/s).
     """
-    n = reference.rotation[:, 2]
-    height_err = float(n @ (reference.translation - pose.translation))  # m, + means move along n
-    z = pose.rotation[:, 2]
-    omega_world = gain_tilt * np.cross(z, n)                             # rotates z toward n
+    return np.concatenate(held_parts(pose.rotation, pose.translation, reference.rotation[:, 2], reference.translation,
+                                     gain_height, gain_tilt))
+
+
+def held_parts(R: np.ndarray, p: np.ndarray, n: np.ndarray, p_ref: np.ndarray, gain_height: float,
+               gain_tilt: float) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`hold_twist` as its linear and angular parts (3,) each, from the arrays of the poses:
+    the camera's rotation ``R`` (3, 3) and position ``p`` (3,), the reference's optical axis ``n``
+    (3,) and position ``p_ref`` (3,) (a planner keeps the reference's once)."""
+    height_err = float(n @ (p_ref - p))  # m, + means move along n
+    (z0, z1, z2), (n0, n1, n2) = R[:, 2].tolist(), n.tolist()
+    # gain_tilt (z × n) (rotates z toward n), each component as numpy.cross computes it
+    omega_world = np.array([gain_tilt * (z1 * n2 - z2 * n1), gain_tilt * (z2 * n0 - z0 * n2), gain_tilt * (z0 * n1 - z1 * n0)])
     v_world = gain_height * height_err * n
-    R_T = pose.rotation.T
-    return np.concatenate([R_T @ v_world, R_T @ omega_world])
+    R_T = R.T
+    return R_T @ v_world, R_T @ omega_world
 
 
 def servo_twist(v_xy: np.ndarray, w_z: float, hold: np.ndarray) -> np.ndarray:

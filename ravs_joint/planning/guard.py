@@ -27,25 +27,33 @@ so all joints keep the direction of the target, target clipped to the velocity l
 the velocity interface does not check them). If the resulting motion would leave no room to
 stop before a position limit, the target is scaled down, and at last the arm brakes
 (time-optimal per joint, which is the stop the previous check proved possible).
+
+Every check first tries a sufficient test that costs a few operations per joint: the quintic is
+linear in its boundary values, ``v0 + a0 u_a(τ) + j0 u_j(τ) + (v_target − v0) u_Δ(τ)`` with three
+fixed profiles on [0, T], so the largest ``|v|``, ``|a|`` and ``|j|`` of those profiles (found
+exactly once) bound the quintic's from above, and from those bounds the stopping distance at
+every tick of the guard's horizon is bounded too. Only when such a bound comes within its limit
+(less a round-off allowance, :data:`SURE_MARGIN`) is the exact check run, so the decisions, and
+the segments, are those of the exact checks alone.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, field
+
 import numpy as np
 from ruckig import ControlInterface, InputParameter, Result, Ruckig, RuckigError, Synchronization, Trajectory
 
 from ..robot import JointLimits
-from ..servo.quintic import Quintic
+from ..servo.quintic import Quintic, quintic_matrix
 from .segments import QuinticSegment, RestSegment, RuckigSegment, Segment
+from .quintic_checks import SURE_MARGIN, profile_maxima, solve as _solve
 from .status import Status
 
 #: Limits used for planning are the robot's times (1 − PLAN_SLACK): room for round-off.
 PLAN_SLACK = 1e-9
-
-
-@dataclass
+@dataclass(slots=True)
 class GuardResult:
     """What :meth:`LimitGuard.plan` chose and why."""
 
@@ -91,6 +99,31 @@ class LimitGuard:
         self.last_result: int | None = None
         self._sync_input = self._velocity_input(Synchronization.Phase)
         self._stop_input = self._velocity_input(Synchronization.No)
+        self._M = quintic_matrix(0.0, self.T_quintic)          # eq. (10) on [0, T], as Quintic.from_boundary
+        self._boundary = np.zeros((6, self.n))
+        self._boundary_still = True        # its rows 1 and 2 (a0, j0) are zero
+        self._vmax_list = self.vmax.tolist()
+        self._zeros = np.zeros(self.n)
+        self._zeros.flags.writeable = False
+        self._zero_list = [0.0] * self.n
+        self._sure_terms()
+
+    def _sure_terms(self) -> None:
+        """The constants of the sufficient tests (:meth:`_screen`), per joint as plain floats: the
+        limits less :data:`SURE_MARGIN`, the terms of a stop's reach more by it, the position range
+        as middle ± half (a continuous joint: 0 ± ∞)."""
+        up, down = 1.0 + SURE_MARGIN, 1.0 - SURE_MARGIN
+        K = profile_maxima(self.T_quintic) * up                    # (derivative, a0 | j0 | Δ)
+        self._profiles = tuple(K.ravel().tolist())
+        self._horizon = self.n_guard * self.T_R * up
+        finite = np.abs(np.concatenate([self.limits.lower[self.bounded], self.limits.upper[self.bounded], [1.0]]))
+        self._stop_margin = 1e-9 * float(np.max(finite))   # rad: the round-off of the positions' sums, and more
+        self._any_bounded = bool(self.bounded.any())
+        lo, hi = np.where(self.bounded, self.lo, 0.0), np.where(self.bounded, self.hi, 0.0)
+        mid, half = 0.5 * (lo + hi), np.where(self.bounded, 0.5 * (hi - lo), np.inf)
+        self._sure = list(zip(*(x.tolist() for x in (
+            self.vmax * down, self.amax * down, self.jmax * down, 0.5 / self.jmax * up, up / self.jmax, up / self.amax,
+            (self.amax / self.jmax + self.T_R) * up, mid, half))))
 
     def _velocity_input(self, sync: Synchronization) -> InputParameter:
         inp = InputParameter(self.n)
@@ -108,9 +141,11 @@ class LimitGuard:
     def clip_target(self, target: np.ndarray) -> tuple[np.ndarray, bool]:
         """Scale ``target`` (n,) uniformly into the velocity limits; True if it was scaled."""
         t = np.asarray(target, dtype=float)
-        if not np.all(np.isfinite(t)):
+        # max |t_i| / q̇max_i in plain floats (each quotient and the max exact, as numpy's)
+        ratios = [abs(x) / v for x, v in zip(t.tolist(), self._vmax_list)]
+        if not all(map(math.isfinite, ratios)):         # a NaN or an infinite target
             return np.zeros(self.n), True
-        over = np.max(np.abs(t) / self.vmax)
+        over = max(ratios)
         if over <= 1.0:
             return t, False
         return t / over, True
@@ -151,13 +186,71 @@ class LimitGuard:
         Returns the segment (None if Ruckig cannot compute one either) and whether it fell back
         to Ruckig.
         """
-        quintic = Quintic.from_boundary(np.vstack([v0, a0, j0]), np.vstack([v_target, np.zeros(self.n), np.zeros(self.n)]),
-                                        self.T_quintic)
-        if (np.all(quintic.abs_max(2) <= self.jmax) and np.all(quintic.abs_max(1) <= self.amax)
-                and np.all(quintic.abs_max(0) <= self.vmax) and self._recoverable(quintic)):
-            return QuinticSegment(quintic, np.asarray(v_target, dtype=float).copy()), False
+        seg, fell_back, _ = self._velocity_segment(v0, a0, j0, v_target)
+        return seg, fell_back
+
+    def _quintic(self, v0: np.ndarray, a0: np.ndarray, j0: np.ndarray, v_target: np.ndarray) -> Quintic:
+        """``Quintic.from_boundary([v0; a0; j0], [v_target; 0; 0], T)``: the same solve of eq. (10)."""
+        b = self._boundary
+        b[0], b[3] = v0, v_target
+        if not (a0 is self._zeros and j0 is self._zeros and self._boundary_still):   # rows 1, 2 not already zero
+            b[1], b[2] = a0, j0
+        self._boundary_still = a0 is self._zeros and j0 is self._zeros
+        return Quintic(_solve(self._M, b).T.copy(), self.T_quintic)
+
+    def _velocity_segment(self, v0: np.ndarray, a0: np.ndarray, j0: np.ndarray, v_target: np.ndarray,
+                          angles: np.ndarray | None = None) -> tuple[Segment | None, bool, bool]:
+        """:meth:`velocity_segment`, each exact check of the quintic made only where :meth:`_screen`
+        cannot settle it; with ``angles``, also whether the screen settles :meth:`can_stop` of the
+        quintic (False: not settled, or not a quintic)."""
+        quintic = self._quintic(v0, a0, j0, v_target)
+        v_sure, a_sure, j_sure, peak_sure, stops = self._screen(v0, a0, j0, v_target, angles)
+        if ((j_sure or np.all(quintic.abs_max(2) <= self.jmax)) and (a_sure or np.all(quintic.abs_max(1) <= self.amax))
+                and (v_sure or np.all(quintic.abs_max(0) <= self.vmax)) and (peak_sure or self._recoverable(quintic))):
+            return QuinticSegment(quintic, np.asarray(v_target, dtype=float).copy()), False, stops
         traj = self._ruckig(self._sync_input, np.zeros(self.n), v0, a0, v_target)
-        return (RuckigSegment(traj) if traj is not None else None), True
+        return (RuckigSegment(traj) if traj is not None else None), True, False
+
+    def _screen(self, v0: np.ndarray, a0: np.ndarray, j0: np.ndarray, v_target: np.ndarray,
+                angles: np.ndarray | None) -> tuple[bool, bool, bool, bool, bool]:
+        """The sufficient tests of the quintic from ``(v0, a0, j0)`` to ``(v_target, 0, 0)``, from the
+        bounds ``V = |v0| + Σ_b |b| K[0, b]``, ``A = Σ_b |b| K[1, b]``, ``J = Σ_b |b| K[2, b]`` over
+        ``b = a0, j0, v_target − v0`` (:func:`profile_maxima`, raised by :data:`SURE_MARGIN`):
+        whether ``max|v|``, ``max|v̇|``, ``max|v̈|`` are surely within their limits, whether
+        :meth:`_recoverable` surely holds (``V + A²/(2 q⃛max) ≤ q̇max``) and, with ``angles``,
+        whether :meth:`can_stop` surely holds: with ``|v| ≤ V`` and ``|a| ≤ A`` over the whole
+        horizon (after the quintic ``v_end``, within ``V``, and ``a = 0``), every commanded position
+        is within ``n_guard T_R V`` of ``angles`` and every stop's reach within the exact check's
+        bound at ``(V, A)`` (it increases in both); if ``angles`` ± their sum is inside the range
+        less the margin, every tick is in range and far from the limits (a joint inside the margin
+        never passes). Plain floats per joint: a handful of joints, where array calls cost more
+        than the arithmetic. Every comparison is written so that a NaN fails it."""
+        v_ok = a_ok = j_ok = peak_ok = True
+        stop_ok = angles is not None
+        k, m = self._horizon, self._stop_margin
+        kva, kvj, kvd, kaa, kaj, kad, kja, kjj, kjd = self._profiles
+        zeros = self._zero_list
+        xs = angles.tolist() if stop_ok else zeros
+        steady = a0 is self._zeros and j0 is self._zeros       # a segment past its end: (v_end, 0, 0)
+        a0s, j0s = (zeros, zeros) if steady else (a0.tolist(), j0.tolist())
+        for v, a, j, vt, (lv, la, lj, h, i_j, i_a, c, mid, half), x in zip(
+                v0.tolist(), a0s, j0s, v_target.tolist(), self._sure, xs):
+            d = abs(vt - v)
+            if steady:
+                V, A, J = abs(v) + d * kvd, d * kad, d * kjd
+            else:
+                a, j = abs(a), abs(j)
+                V = abs(v) + a * kva + j * kvj + d * kvd
+                A = a * kaa + j * kaj + d * kad
+                J = a * kja + j * kjj + d * kjd
+            v_ok = v_ok and V <= lv
+            a_ok = a_ok and A <= la
+            j_ok = j_ok and J <= lj
+            peak = V + A * A * h
+            peak_ok = peak_ok and peak <= lv
+            # n_guard T_R V + peak (A/q⃛ + peak/q̈ + q̈/q⃛ + T_R), each raised by SURE_MARGIN, and the sums' round-off
+            stop_ok = stop_ok and abs(x - mid) + k * V + peak * (A * i_j + peak * i_a + c) + m <= half
+        return v_ok, a_ok, j_ok, peak_ok, stop_ok
 
     def _recoverable(self, quintic: Quintic) -> bool:
         """True if at every tick inside the quintic (where an early re-plan could take over) the
@@ -183,7 +276,11 @@ class LimitGuard:
         that first brings the acceleration to zero and then brakes at full acceleration.
         A joint already inside its margin is bounded by where it is now instead.
         """
-        if not np.any(self.bounded):
+        return self._can_stop(angles, segment)
+
+    def _can_stop(self, angles: np.ndarray, segment: Segment) -> bool:
+        """:meth:`can_stop` (checked exactly)."""
+        if not self._any_bounded:
             return True
         b = self.bounded
         lo = np.minimum(self.lo, angles)   # inside the margin already: may not go deeper
@@ -227,7 +324,11 @@ class LimitGuard:
             tau: time since ``current`` started (s).
             target: desired joint velocities (n,), rad/s.
         """
-        _, v0, a0, j0 = current.state(tau)
+        if isinstance(current, QuinticSegment):
+            # past its end: its state's (v_end, 0, 0), read only here
+            v0, a0, j0 = (current.v_end, self._zeros, self._zeros) if tau > current.quintic.T else current.motion(tau)
+        else:
+            v0, a0, j0 = current.state(tau)[1:]
         self.last_result = None
         out = self._plan(angles, current, v0, a0, j0, target)
         out.ruckig_result = self.last_result
@@ -240,10 +341,10 @@ class LimitGuard:
         if scaled:
             out.statuses.add(Status.VELOCITY_SCALED)
         for k, s in enumerate(self.scales):
-            seg, fell_back = self.velocity_segment(v0, a0, j0, s * target)
+            seg, fell_back, surely_stops = self._velocity_segment(v0, a0, j0, s * target, angles)
             if seg is None:
                 continue
-            if self.can_stop(angles, seg):
+            if surely_stops or self._can_stop(angles, seg):
                 out.segment, out.target = seg, s * target
                 if fell_back:
                     out.statuses.add(Status.FALLBACK_RUCKIG)

@@ -7,7 +7,7 @@ its exact continuous state. Units: rad (m for prismatic joints) and s.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Protocol
 
 import numpy as np
@@ -55,23 +55,68 @@ class RestSegment:
         return z, z.copy(), z.copy()
 
 
+def _horner(rows: tuple[np.ndarray, ...], x: float) -> np.ndarray:
+    """``numpy.polynomial.polynomial.polyval(x, c)`` at a scalar ``x``, bit for bit, for the
+    coefficient rows ``rows`` (low→high, each (n,)): the same operations in the same order."""
+    out = rows[-1] + x * 0.0
+    for r in rows[-2::-1]:
+        out *= x
+        out += r
+    return out
+
+
 @dataclass(frozen=True)
 class QuinticSegment:
-    """A quintic per joint over [0, T], then constant velocity (its end has zero a and j)."""
+    """A quintic per joint over [0, T], then constant velocity (its end has zero a and j).
+
+    The coefficients are read once: the velocity's per joint as plain floats (a tick's sample is
+    Horner's scheme in the order ``polyval`` takes, the same numbers without its array calls), and,
+    when first asked for, the rows of the acceleration, jerk and displacement polynomials, derived
+    exactly as :class:`~ravs_joint.servo.quintic.Quintic` derives them at every call.
+    """
 
     quintic: Quintic
     v_end: np.ndarray
+    _rows: list = field(init=False, repr=False, compare=False)
+    _joints: list = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "_rows", [])
+        object.__setattr__(self, "_joints", self.quintic.coeffs.tolist())
+
+    def _derived(self) -> list:
+        """[velocity, acceleration, jerk, displacement] coefficient rows (each a tuple of (n,) arrays)."""
+        rows = self._rows
+        if not rows:
+            c = self.quintic.coeffs
+            d1 = c[:, 1:] * np.arange(1, c.shape[1])                          # as servo.quintic._derivative
+            d2 = d1[:, 1:] * np.arange(1, d1.shape[1])
+            ci = np.hstack([np.zeros((c.shape[0], 1)), c / np.arange(1, 7)])    # as Quintic.integral
+            rows.extend(tuple(m.T) for m in (c, d1, d2, ci))
+        return rows
 
     def state(self, tau: float):
         T = self.quintic.T
+        v, a, j, ci = self._derived()
         if tau <= T:
-            q = self.quintic
-            return q.integral(tau), q(tau), q(tau, 1), q(tau, 2)
+            return _horner(ci, tau), _horner(v, tau), _horner(a, tau), _horner(j, tau)
         z = np.zeros_like(self.v_end)
-        return self.quintic.integral(T) + self.v_end * (tau - T), self.v_end.copy(), z, z.copy()
+        return _horner(ci, T) + self.v_end * (tau - T), self.v_end.copy(), z, z.copy()
 
     def velocity(self, tau: float) -> np.ndarray:
-        return self.quintic(tau) if tau <= self.quintic.T else self.v_end.copy()
+        if tau > self.quintic.T:
+            return self.v_end.copy()
+        x = float(tau)
+        z = x * 0.0
+        return np.array([(((((c5 + z) * x + c4) * x + c3) * x + c2) * x + c1) * x + c0
+                         for c0, c1, c2, c3, c4, c5 in self._joints])
+
+    def motion(self, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``state(tau)`` without the displacement: (velocity, acceleration, jerk)."""
+        if tau <= self.quintic.T:
+            return tuple(_horner(r, tau) for r in self._derived()[:3])   # type: ignore[return-value]
+        n = self.v_end.shape[0]
+        return self.v_end.copy(), np.zeros(n), np.zeros(n)
 
     def states(self, taus: np.ndarray):
         q, T = self.quintic, self.quintic.T

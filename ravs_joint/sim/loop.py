@@ -78,26 +78,35 @@ class LoopResult:
 
 
 class _Recorder:
-    """Per tick: the simulated robot's unwrapped joint values, the camera pose, the commanded twist."""
+    """Per tick: the simulated robot's unwrapped joint values, the camera pose, the commanded twist.
+
+    A tick keeps the configuration, the command and the joint values it saw (the arrays
+    themselves: none is changed after the tick, each step makes new ones); :meth:`finish` then
+    computes the poses and twists with the same kinematics calls, out of the loop.
+    """
 
     def __init__(self, sim: SimulatedRobot, n_ticks: int) -> None:
         self.sim = sim
-        robot = sim.robot
-        self.model, self.data, self.fid = robot.model, robot.model.createData(), robot.camera_frame_id
-        self.k = 0
-        self.angles = np.zeros((n_ticks, robot.nv))
-        self.R = np.zeros((n_ticks, 3, 3))
-        self.p = np.zeros((n_ticks, 3))
-        self.twist = np.zeros((n_ticks, 6))
+        self.n_ticks = n_ticks
+        self._seen: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 
     def tick(self, state: RobotState, qd: np.ndarray) -> None:
-        k = self.k
-        pin.computeJointJacobians(self.model, self.data, state.q)
-        M = pin.updateFramePlacement(self.model, self.data, self.fid)
-        self.R[k], self.p[k] = M.rotation, M.translation
-        self.twist[k] = pin.getFrameJacobian(self.model, self.data, self.fid, pin.ReferenceFrame.LOCAL) @ qd
-        self.angles[k] = self.sim.angles
-        self.k += 1
+        self._seen.append((state.q, qd, self.sim.angles))
+
+    def finish(self) -> None:
+        """The arrays ``angles`` (K, nv), ``R`` (K, 3, 3), ``p`` (K, 3), ``twist`` (K, 6) of the ticks seen."""
+        robot = self.sim.robot
+        model, data, fid = robot.model, robot.model.createData(), robot.camera_frame_id
+        K = self.n_ticks
+        self.angles, self.R, self.p, self.twist = np.zeros((K, robot.nv)), np.zeros((K, 3, 3)), np.zeros((K, 3)), np.zeros((K, 6))
+        local = pin.ReferenceFrame.LOCAL
+        for k, (q, qd, angles) in enumerate(self._seen):
+            pin.computeJointJacobians(model, data, q)
+            M = pin.updateFramePlacement(model, data, fid)
+            self.R[k], self.p[k] = M.rotation, M.translation
+            self.twist[k] = pin.getFrameJacobian(model, data, fid, local) @ qd
+            self.angles[k] = angles
+        self._seen = []
 
 
 def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTiming, *,
@@ -119,6 +128,7 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
         source = SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
     rec = _Recorder(sim, int(round(timing.duration / world.T_R)) + 1)
     out = run_loop(core, sim, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick)
+    rec.finish()
     target = np.asarray(core.target.target_px, dtype=float)
     err = world.scene.errors(rec.R, rec.p, world.camera, target, core.target.phi_target)
     det_t = np.asarray([t for t, _ in core.detections])

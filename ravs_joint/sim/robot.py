@@ -53,6 +53,7 @@ class SimulatedRobot:
         self.velocity = np.zeros(robot.nv)
         self.ticks = 0
         self._delay: deque = deque([np.zeros(robot.nv)] * tracking.dead_ticks)
+        self._model, self._v_shape = robot.model, (robot.nv,)
 
     @property
     def t(self) -> float:
@@ -82,7 +83,9 @@ class SimulatedRobot:
             self.velocity = np.asarray(cmd, dtype=float)
         dq = self.velocity * self.T_R
         self.q_before = self.q.copy()
-        self.q = self.robot.integrate(self.q, dq)
+        if dq.shape != self._v_shape:
+            self.robot.integrate(self.q, dq)             # raises its ValueError
+        self.q = pin.integrate(self._model, self.q, dq)  # RobotModel.integrate without its checks
         self.angles = self.angles + dq
         self.ticks += 1
 
