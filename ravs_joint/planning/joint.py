@@ -102,9 +102,11 @@ class JointPlanner:
         return M.rotation, M.translation, pin.getFrameJacobian(model, data, fid, pin.ReferenceFrame.LOCAL)
 
     def joint_targets(self, q: np.ndarray, r_nf: np.ndarray, phi_nf: float,
-                      angles: np.ndarray | None = None) -> tuple[np.ndarray, set, dict]:
+                      angles: np.ndarray | None = None, reserve: np.ndarray | None = None) -> tuple[np.ndarray, set, dict]:
         """Joint-velocity targets (nv,) rad/s for the filtered direction and orientation at ``q``
-        (``angles``: its joint values, ``robot.angles_from_q(q)``, if known)."""
+        (``angles``: its joint values, ``robot.angles_from_q(q)``, if known; ``reserve`` (nv,):
+        joint velocities the motion under way will still add before its acceleration is gone,
+        kept out of the camera's speed budget)."""
         p = self.diffik
         R, position, J = self._kinematics(q)
         inv = damped_pinv(J, p.epsilon, p.lambda_max, self._weights)
@@ -131,13 +133,21 @@ class JointPlanner:
                 lim = self.robot.limits
                 gradient = joint_limit_gradient(angles, lim.lower, lim.upper, p.null_speed)
             target = target + (self._eye - inv.pinv @ J) @ gradient     # inv.null, with I kept
-        return within_camera_speed(J, target, SPEED_SHARE * c.v_max, SPEED_SHARE * c.w_max), statuses, details
+        v_budget, w_budget = SPEED_SHARE * c.v_max, SPEED_SHARE * c.w_max
+        if reserve is not None:
+            extra = J @ reserve
+            v_budget = max(0.5 * v_budget, v_budget - float(np.linalg.norm(extra[:3])))
+            w_budget = max(0.5 * w_budget, w_budget - float(np.linalg.norm(extra[3:])))
+        return within_camera_speed(J, target, v_budget, w_budget), statuses, details
 
     def replan(self, inp: ReplanInput) -> ReplanResult:
         """Start a new segment at ``inp.t`` (s) from configuration ``inp.q`` (nq,), continuing from
         the exact state of the segment being left (the measured ``inp.qd`` is not used)."""
         angles = self._angles(inp.q)
-        target, statuses, details = self.joint_targets(inp.q, inp.r_nf, inp.phi_nf, angles)
+        _, _, a0, _ = self._segment.state(inp.t - self._t0)
+        # the velocity the current acceleration still adds when jerked to zero at the limit: a|a|/(2 j)
+        reserve = a0 * np.abs(a0) / (2.0 * self.guard.jmax)
+        target, statuses, details = self.joint_targets(inp.q, inp.r_nf, inp.phi_nf, angles, reserve)
         result = self.guard.plan(angles, self._segment, inp.t - self._t0, target)
         statuses |= result.statuses
         details.update(result.details)
