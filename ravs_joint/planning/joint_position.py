@@ -26,7 +26,8 @@ trajectory being followed (``PLAN_FAILED``).
 
 from __future__ import annotations
 
-from collections import deque
+import math
+
 import numpy as np
 import pinocchio as pin
 from ruckig import ControlInterface, InputParameter, Ruckig, Synchronization, Trajectory
@@ -36,6 +37,7 @@ from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
 from .base import DiffIKParams, GuardParams, PositionParams, ReplanInput, ReplanResult
 from .diffik import damped_pinv
+from .goals import GoalWindow
 from .guard import PLAN_SLACK, LimitGuard
 from .position import camera_turn, goal_from_detection, goal_pose
 from .profiles import POSITION_SYNCS, AbsoluteSegment, calculate, cartesian_caps, duration, ruckig_1d, sampled_displacement
@@ -87,7 +89,7 @@ class JointPositionPlanner:
         """Begin at rest at ``q`` (nq,); its camera height and tilt are held, its optical axis is the table normal."""
         self.reference = self.robot.camera_pose(q)
         self.origin = self.reference.translation + self.depth * self.reference.rotation[:, 2]
-        self._goals: deque = deque(maxlen=self.params.goal_window)
+        self._goals = GoalWindow(self.params.goal_window)
         self._segment: Segment = RestSegment(self.robot.nv)
         self._t0 = 0.0
         self._start_angles = self.robot.angles_from_q(q)
@@ -102,19 +104,20 @@ class JointPositionPlanner:
     def replan(self, inp: ReplanInput) -> ReplanResult:
         """Update the goal from ``inp.detection`` seen at ``inp.q_capture`` and re-plan if it moved."""
         out = ReplanResult()
+        now = self.robot.camera_pose(inp.q)
         if inp.detection is not None:
-            self._add_goal(inp)
-        if not self._goals:
+            self._add_goal(inp, now)
+        if not len(self._goals):
             return out
-        positions, turns = np.array([g[0] for g in self._goals]), np.array([g[1] for g in self._goals])
-        position, psi = positions.mean(axis=0), float(turns.mean())
+        position, psi = self._goals.mean()
         if self._planned is not None:
-            n = len(self._goals)
+            root_n = math.sqrt(len(self._goals))
+            spread_p, spread_psi = self._goals.spread()
             # the mean's own noise: a goal that moved less than 3 standard errors has not moved
-            tol_p = max(self.params.replan_mm * 1e-3, 3.0 * float(np.linalg.norm(positions.std(axis=0))) / np.sqrt(n))
-            tol_psi = max(np.radians(self.params.replan_deg), 3.0 * float(turns.std()) / np.sqrt(n))
+            tol_p = max(self.params.replan_mm * 1e-3, 3.0 * spread_p / root_n)
+            tol_psi = max(math.radians(self.params.replan_deg), 3.0 * spread_psi / root_n)
             shift, turn = float(np.linalg.norm(position - self._planned[0])), abs(psi - self._planned[1])
-            if shift <= tol_p and turn <= tol_psi and not self._arrived_off(inp, tol_p, tol_psi):
+            if shift <= tol_p and turn <= tol_psi and not self._arrived_off(inp.t, now, tol_p, tol_psi):
                 return out
             # a small correction waits for the arm to arrive, then starts from rest (a straight line)
             if inp.t < self._t_end and shift <= 1e-3 * self.params.defer_mm and turn <= np.radians(self.params.defer_deg):
@@ -122,29 +125,28 @@ class JointPositionPlanner:
         self._plan(inp, position, psi, out)
         return out
 
-    def _arrived_off(self, inp: ReplanInput, tol_p: float, tol_psi: float) -> bool:
-        """True once the arm has arrived and the camera is not where the plan was to take it
-        (what the robot integrated, or a lag, can end off the planned goal)."""
-        if inp.t < self._t_end or self._planned is None:
+    def _arrived_off(self, t: float, pose: pin.SE3, tol_p: float, tol_psi: float) -> bool:
+        """True once the arm has arrived (at time ``t``, s) and the camera, at ``pose``, is not where
+        the plan was to take it (what the robot integrated, or a lag, can end off the planned goal)."""
+        if t < self._t_end or self._planned is None:
             return False
-        pose = self.robot.camera_pose(inp.q)
         off = float(np.linalg.norm(pose.translation - self._planned[0]))
         turn = abs(camera_turn(pose.rotation, self.reference.rotation) - self._planned[1])
         return off > tol_p or turn > tol_psi
 
-    def _add_goal(self, inp: ReplanInput) -> None:
-        q_c = inp.q_capture if inp.q_capture is not None else inp.q
-        capture = self.robot.camera_pose(q_c)
-        turn_now = camera_turn(self.robot.camera_pose(inp.q).rotation, self.reference.rotation)
+    def _add_goal(self, inp: ReplanInput, now: pin.SE3) -> None:
+        """Add the goal of ``inp.detection``, seen from the camera at ``inp.q_capture``; ``now``: the camera's pose at ``inp.q``."""
+        capture = now if inp.q_capture is None else self.robot.camera_pose(inp.q_capture)
+        turn_now = camera_turn(now.rotation, self.reference.rotation)
         try:
             goal = goal_from_detection(capture, self.camera, inp.detection.center, inp.detection.angle, self.reference,
                                        self.origin, self.target_px, self.phi_target, self.period, turn_now)
         except ValueError:
             return
-        if self._goals:   # goals of one static target: keep the turns on one branch of the period
-            ref = self._goals[-1][1]
+        if len(self._goals):   # goals of one static target: keep the turns on one branch of the period
+            ref = self._goals.last_turn
             goal = (goal[0], ref + float(np.remainder(goal[1] - ref + self.period / 2, self.period) - self.period / 2))
-        self._goals.append(goal)
+        self._goals.append(*goal)
 
     def _plan(self, inp: ReplanInput, position: np.ndarray, psi: float, out: ReplanResult) -> None:
         q_goal, sigma_min, ok = self._inverse_kinematics(inp.q, goal_pose(position, psi, self.reference))

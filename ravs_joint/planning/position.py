@@ -16,6 +16,8 @@ with ``ray(ξ)`` the camera-frame direction of ξ with z = 1. All lengths in m, 
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -46,9 +48,9 @@ def turn_about(normal: np.ndarray, angle: float) -> np.ndarray:
 def camera_turn(rotation: np.ndarray, reference: np.ndarray) -> float:
     """The angle (rad) by which the camera ``rotation`` (3, 3) is turned about the reference
     optical axis from ``reference`` (3, 3), in (−π, π]."""
-    n, x_ref, y_ref = reference[:, 2], reference[:, 0], reference[:, 1]
-    x = rotation[:, 0] - (rotation[:, 0] @ n) * n
-    return float(np.arctan2(x @ y_ref, x @ x_ref))
+    # the camera's x axis in the reference's axes; its part along the normal does not enter the angle
+    x_ref, y_ref, _ = (rotation[:, 0] @ reference).tolist()
+    return math.atan2(y_ref, x_ref)
 
 
 def goal_from_detection(capture: pin.SE3, camera: Camera, center_px: np.ndarray, angle: float,
@@ -67,17 +69,37 @@ def goal_from_detection(capture: pin.SE3, camera: Camera, center_px: np.ndarray,
         turn_now: the current camera's turn about the normal from the reference (rad): of the
             equivalent goal turns (mod ``period``) the nearest is chosen.
     """
-    n = reference.rotation[:, 2]
-    c = np.asarray(center_px, dtype=float)
-    step = 20.0 * np.array([np.cos(angle), np.sin(angle)])
-    P = ray_on_plane(capture, camera.ray(c), origin, n)
-    a = ray_on_plane(capture, camera.ray(c + step), origin, n) - P
-    x_ref, y_ref = reference.rotation[:, 0], reference.rotation[:, 1]
-    phi_ref = float(np.arctan2(a @ y_ref, a @ x_ref))
+    R_ref = reference.rotation
+    n = R_ref[:, 2]
+    u, v = (float(x) for x in center_px)
+    # the rays through c and through a point 20 px along the box's long axis (z = 1, camera frame)
+    rays = np.array([[(u - camera.cx) / camera.fx, (u + 20.0 * math.cos(angle) - camera.cx) / camera.fx],
+                     [(v - camera.cy) / camera.fy, (v + 20.0 * math.sin(angle) - camera.cy) / camera.fy],
+                     [1.0, 1.0]])
+    P, Q = _rays_on_plane(capture, rays, origin, n)
+    a = Q - P
+    a_x, a_y, _ = (a @ R_ref).tolist()
+    phi_ref = math.atan2(a_y, a_x)
     psi = turn_now + float(wrap_angle(phi_ref - phi_target - turn_now, period))
-    R_goal = turn_about(n, psi) @ reference.rotation
+    R_goal = turn_about(n, psi) @ R_ref
     depth = float((np.asarray(origin) - reference.translation) @ n)
-    return P - depth * (R_goal @ camera.ray(np.asarray(target_px, dtype=float))), psi
+    xi_u, xi_v = (float(x) for x in target_px)
+    target_ray = np.array([(xi_u - camera.cx) / camera.fx, (xi_v - camera.cy) / camera.fy, 1.0])
+    return P - depth * (R_goal @ target_ray), psi
+
+
+def _rays_on_plane(pose: pin.SE3, rays: np.ndarray, origin: np.ndarray, normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """:func:`ray_on_plane` of the two camera rays, the columns of ``rays`` (3, 2), in one product."""
+    d = pose.rotation @ rays
+    den = normal @ d
+    height = float((np.asarray(origin) - pose.translation) @ normal)
+    points = []
+    for k in (0, 1):
+        lam = height / float(den[k]) if den[k] != 0.0 else -1.0
+        if not lam > 0.0:
+            raise ValueError("the camera ray does not meet the table in front of the camera")
+        points.append(pose.translation + lam * d[:, k])
+    return points[0], points[1]
 
 
 def goal_pose(position: np.ndarray, psi: float, reference: pin.SE3) -> pin.SE3:
