@@ -123,11 +123,20 @@ def test_joint_planner_never_breaks_a_limit_on_random_robots_and_detections(data
     core = ServoCore(make_planner(PlannerSpec(), r, cart, T_R, camera.T_D), ServoFrontEnd(ServoParams()),
                      ImageTarget((camera.cx, camera.cy)))
     arm = IntegratingArm(r, T_R)
-    angles = []
+    angles, twists = [], []
+
+    def tick(state, qd):
+        angles.append(arm.angles.copy())
+        twists.append(r.camera_jacobian(state.q) @ qd)     # the camera twist of the command, at the tick's q
+
     out = run_loop(core, arm, ScriptedFrames(camera, boxes), TruthDetector(), LoopTiming(len(boxes) * camera.T_D),
-                   on_tick=lambda state, qd: angles.append(arm.angles.copy()))
+                   on_tick=tick)
     assert core.replans == len(boxes)
     _check(out.qd_cmd, np.array(angles), r.limits, T_R)
+    tw = np.array(twists)
+    # the camera's speed limits hold too, for any jumps of the detections
+    assert np.linalg.norm(tw[:, :3], axis=1).max() <= 1.001 * cart.v_max
+    assert np.linalg.norm(tw[:, 3:], axis=1).max() <= 1.001 * cart.w_max
 
 
 def test_arm_brakes_before_a_position_limit():

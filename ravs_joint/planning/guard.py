@@ -115,6 +115,9 @@ class LimitGuard:
         up, down = 1.0 + SURE_MARGIN, 1.0 - SURE_MARGIN
         K = profile_maxima(self.T_quintic) * up                    # (derivative, a0 | j0 | Δ)
         self._profiles = tuple(K.ravel().tolist())
+        #: max |u_a| (s) and max |u_j| (s²) of the velocity profiles: a quintic segment's velocity
+        #: departs from the blend of v0 and its target by at most ``|a0| u_a + |j0| u_j`` per joint
+        self.velocity_peaks = (self._profiles[0], self._profiles[1])
         self._horizon = self.n_guard * self.T_R * up
         finite = np.abs(np.concatenate([self.limits.lower[self.bounded], self.limits.upper[self.bounded], [1.0]]))
         self._stop_margin = 1e-9 * float(np.max(finite))   # rad: the round-off of the positions' sums, and more
@@ -199,10 +202,13 @@ class LimitGuard:
         return Quintic(_solve(self._M, b).T.copy(), self.T_quintic)
 
     def _velocity_segment(self, v0: np.ndarray, a0: np.ndarray, j0: np.ndarray, v_target: np.ndarray,
-                          angles: np.ndarray | None = None) -> tuple[Segment | None, bool, bool]:
+                          angles: np.ndarray | None = None, ruckig: bool = False) -> tuple[Segment | None, bool, bool]:
         """:meth:`velocity_segment`, each exact check of the quintic made only where :meth:`_screen`
         cannot settle it; with ``angles``, also whether the screen settles :meth:`can_stop` of the
         quintic (False: not settled, or not a quintic)."""
+        if ruckig:
+            traj = self._ruckig(self._sync_input, np.zeros(self.n), v0, a0, v_target)
+            return (RuckigSegment(traj) if traj is not None else None), True, False
         quintic = self._quintic(v0, a0, j0, v_target)
         v_sure, a_sure, j_sure, peak_sure, stops = self._screen(v0, a0, j0, v_target, angles)
         if ((j_sure or np.all(quintic.abs_max(2) <= self.jmax)) and (a_sure or np.all(quintic.abs_max(1) <= self.amax))
@@ -315,7 +321,22 @@ class LimitGuard:
         return RuckigSegment(traj) if traj is not None else None
 
     # ------------------------------------------------------------------ the whole guard
-    def plan(self, angles: np.ndarray, current: Segment, tau: float, target: np.ndarray) -> GuardResult:
+    def start_state(self, current: Segment, tau: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(v, a, j)`` (n,) of ``current`` at local time ``tau`` (s), where a new segment starts.
+        A quintic at or past its end gives ``(v_end, 0, 0)`` with the guard's own zeros (read only), which
+        its checks recognise as a steady start."""
+        if isinstance(current, QuinticSegment):
+            # at its end to round-off (a re-plan on the tick the quintic ends): its end state exactly
+            past = tau > current.quintic.T * (1.0 - 1e-9)
+            return (current.v_end, self._zeros, self._zeros) if past else current.motion(tau)
+        return current.state(tau)[1:]
+
+    def is_steady(self, a0: np.ndarray, j0: np.ndarray) -> bool:
+        """True if ``(a0, j0)`` are :meth:`start_state`'s zeros of a segment past its end."""
+        return a0 is self._zeros and j0 is self._zeros
+
+    def plan(self, angles: np.ndarray, current: Segment, tau: float, target: np.ndarray,
+             start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None, ruckig: bool = False) -> GuardResult:
         """Next segment from the state of ``current`` at local time ``tau`` toward ``target`` (n,) rad/s.
 
         Args:
@@ -323,25 +344,24 @@ class LimitGuard:
             current: the segment being followed.
             tau: time since ``current`` started (s).
             target: desired joint velocities (n,), rad/s.
+            start: ``start_state(current, tau)`` if the caller has it already.
+            ruckig: plan with Ruckig even where the quintic fits (it brakes an acceleration under
+                way time-optimally, the quintic over its fixed duration).
         """
-        if isinstance(current, QuinticSegment):
-            # past its end: its state's (v_end, 0, 0), read only here
-            v0, a0, j0 = (current.v_end, self._zeros, self._zeros) if tau > current.quintic.T else current.motion(tau)
-        else:
-            v0, a0, j0 = current.state(tau)[1:]
+        v0, a0, j0 = self.start_state(current, tau) if start is None else start
         self.last_result = None
-        out = self._plan(angles, current, v0, a0, j0, target)
+        out = self._plan(angles, current, v0, a0, j0, target, ruckig)
         out.ruckig_result = self.last_result
         return out
 
     def _plan(self, angles: np.ndarray, current: Segment, v0: np.ndarray, a0: np.ndarray, j0: np.ndarray,
-              target: np.ndarray) -> GuardResult:
+              target: np.ndarray, ruckig: bool = False) -> GuardResult:
         out = GuardResult(segment=current)
         target, scaled = self.clip_target(target)
         if scaled:
             out.statuses.add(Status.VELOCITY_SCALED)
         for k, s in enumerate(self.scales):
-            seg, fell_back, surely_stops = self._velocity_segment(v0, a0, j0, s * target, angles)
+            seg, fell_back, surely_stops = self._velocity_segment(v0, a0, j0, s * target, angles, ruckig)
             if seg is None:
                 continue
             if surely_stops or self._can_stop(angles, seg):
