@@ -41,10 +41,18 @@ def test_joint_with_auto_vicinities_converges_at_speeds_where_the_fixed_ones_osc
 
 
 def test_fixed_vicinities_still_oscillate_there():
-    """Why auto exists: with the default 30 px the same run does not converge."""
+    """Why auto exists (and is the default): with a fixed 30 px the same run does not converge."""
     v = 0.3
     cfg = resolve_config(robot="ur5e", planner="joint", initial="large", index=7, duration=6.0,
                          overrides=[f"robot.cartesian.v_max={v}", f"robot.cartesian.a_max={10 * v}",
-                                    f"robot.cartesian.j_max={200 * v}"])
+                                    f"robot.cartesian.j_max={200 * v}", "servo.U_r=30", "servo.U_phi=0.1745"])
     s, _ = run_servo(cfg)
     assert not s["converged"]
+
+
+def test_auto_is_the_default_and_the_paper_configuration_keeps_fixed_vicinities():
+    from ravs_joint.experiments.bench import load_bench_config
+    cfg = resolve_config(robot="ur5e", planner="joint")
+    assert cfg["servo"]["U_r"] == "auto" and cfg["servo"]["U_phi"] == "auto"
+    for system in load_bench_config("paper")["systems"].values():
+        assert isinstance(system["set"]["servo.U_r"], float) and system["set"]["servo.U_phi"] == 0.1745

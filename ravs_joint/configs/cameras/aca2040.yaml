@@ -14,7 +14,3 @@ fps: 30.0
 lens: 12 mm
 shutter: global
 exposure: 0.004        # s (motion blur in the renderer)
-servo:
-  # U_r is in pixels: at 0.40 m this camera sees 8.7 px/mm against the D435's 2.4 px/mm at
-  # 0.25 m, so the same metric vicinity (about 12 mm) is 100 px here.
-  U_r: 100.0

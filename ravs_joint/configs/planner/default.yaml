@@ -1,16 +1,18 @@
 # Defaults of every run. Any value can be overridden with --set KEY=VALUE, by the dotted key
 # under which run.json prints it (e.g. --set servo.U_r=40 --set detector.latency=0.02).
 # A camera config, then a robot config, may carry a `servo:` section merged over this one
-# (U_r is in pixels, so it follows the camera's resolution; a robot may be tuned slower).
+# (a fixed U_r is in pixels, so it follows the camera's resolution; auto computes it in the camera's own).
 
 servo:                  # the paper's pipeline (it gives no values; these are ours)
-  U_r: 30.0             # px, vicinity of the direction, eq. (2)
-  U_phi: 0.1745         # rad (10 deg), vicinity of the orientation, eq. (3)
+  U_r: auto             # px, vicinity of the direction, eq. (2); auto: the smallest the loop's delay and the
+                        # Cartesian limits allow without overshoot (run.json gives the value chosen)
+  U_phi: auto           # rad, vicinity of the orientation, eq. (3); auto: likewise from w_max, alpha_max, zeta_max
   aligned_tol_px: 0.0   # px, "0 if aligned" tolerance of eq. (2)
   aligned_tol_rad: 0.0  # rad, "0 if aligned" tolerance of eq. (3)
   N: 5                  # moving-average size, eq. (4)-(5)
   rest_px: 0.0          # px: rest once the filtered direction is within this (and rest_rad), until it leaves twice it; 0 = off
-  rest_rad: 0.0         # rad: the filtered orientation's band
+  rest_rad: 0.0         # rad: the filtered orientation's band (0.5 px and 0.0035 rad stop the joint planner's re-planning
+                        # on every noisy detection at the goal, at up to the band's width in final precision)
 
 planner:
   name: joint           # joint | cartesian | ibvs | joint-position
