@@ -7,8 +7,10 @@ the targets decay to rest over N frames instead of jumping.
 
 from __future__ import annotations
 
+from collections import deque
 from dataclasses import dataclass
 from typing import Any, NamedTuple
+
 import numpy as np
 
 from ..config import Params, at_least, non_negative, param, positive
@@ -32,11 +34,14 @@ class ServoParams(Params):
         aligned_tol_px: ``‖r‖`` at or below which the direction counts as aligned (px).
         aligned_tol_rad: ``|e_φ|`` at or below which the orientation counts as aligned (rad).
         N: moving-average size, eq. (4)–(5).
-        rest_px: the noise band (px) of the *filtered* direction: once it and the filtered
-            orientation are within their bands the servo rests (zero direction) until either
-            leaves twice its band; 0 turns it off. A noise-aware aligned test: single detections
-            carry noise, their average far less.
-        rest_rad: the filtered orientation's band (rad).
+        rest_px: the rest band (px) of the direction: once the *filtered* direction and
+            orientation are within their bands the servo rests (zero direction); it leaves the
+            rest when the mean of the raw errors seen while resting (the last :data:`REST_WINDOW`
+            N detections) is outside a band by more than two of its standard errors. At rest
+            the error is static, so that mean is the error itself, to its standard error: the
+            arm stops within the band, not within the band plus the detections' noise. 0 turns
+            the rest off.
+        rest_rad: the orientation's band (rad).
     """
 
     SECTION = "servo"
@@ -47,6 +52,10 @@ class ServoParams(Params):
     N: int = param(5, at_least(1))
     rest_px: float = param(0.0, non_negative)
     rest_rad: float = param(0.0, non_negative)
+
+
+#: The rest's window of raw errors, in filter lengths N.
+REST_WINDOW = 24
 
 
 class FrontEndOutput(NamedTuple):
@@ -69,6 +78,7 @@ class ServoFrontEnd:
         self.params = params
         self._mavg = MovingAverage(params.N, 3)
         self._resting = False
+        self._seen: deque = deque(maxlen=REST_WINDOW * params.N)    # raw (r_x px, r_y px, e_φ rad) at rest
 
     def update(self, error: ServoError | None) -> FrontEndOutput:
         """Push one detection's error (None when the target was not seen)."""
@@ -81,10 +91,27 @@ class ServoFrontEnd:
         f = self._mavg.push(np.array([r_n[0], r_n[1], phi_n]))
         aligned = bool(not r_n.any() and phi_n == 0.0)
         if p.rest_px > 0 or p.rest_rad > 0:
-            # inside the vicinities the filtered normalized values are the filtered errors over U
-            band = max(float(np.hypot(f[0], f[1])) * p.U_r / max(p.rest_px, 1e-12),
-                       abs(float(f[2])) * p.U_phi / max(p.rest_rad, 1e-12))
-            self._resting = band <= (2.0 if self._resting else 1.0)
+            if self._resting:
+                self._seen.append((float(error.r[0]), float(error.r[1]), float(error.e_phi)))
+                self._resting = not self._left_band()
+            else:
+                # inside the vicinities the filtered normalized values are the filtered errors over U
+                self._resting = (float(np.hypot(f[0], f[1])) * p.U_r <= p.rest_px
+                                 and abs(float(f[2])) * p.U_phi <= p.rest_rad)
+                self._seen.clear()
             if self._resting:
                 return FrontEndOutput(np.zeros(2), 0.0, aligned, True)
         return FrontEndOutput(f[:2].copy(), float(f[2]), aligned, False)
+
+    def _left_band(self) -> bool:
+        """True when the raw errors seen at rest put the error outside its band by more than two
+        standard errors of their mean (after N of them: a spread needs a few)."""
+        p, n = self.params, len(self._seen)
+        if n < p.N:
+            return False
+        seen = np.array(self._seen)
+        mean, spread = seen.mean(axis=0), seen.std(axis=0)
+        margin = 2.0 / np.sqrt(n)
+        off_px = float(np.hypot(mean[0], mean[1])) - margin * float(np.hypot(spread[0], spread[1]))
+        off_rad = abs(float(mean[2])) - margin * float(spread[2])
+        return (p.rest_px > 0 and off_px > p.rest_px) or (p.rest_rad > 0 and off_rad > p.rest_rad)

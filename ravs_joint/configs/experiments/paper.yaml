@@ -19,8 +19,8 @@
 # 0.57 /s from 2.9 /s). With the oracle detector these give t_r 5.0 s small / 6.4 s large and
 # t_phi 3.2 / 4.2 s, the paper's 5.0 / 6.4 and 3.5 / 3.6 s.
 #
-# The vicinities are fixed here (U_phi 10 deg for both systems), not the library's `auto`, so that
-# the paper's times still reproduce.
+# The vicinities are fixed here (U_phi 10 deg for both systems), not the library's `auto`, and the
+# rest band is off (the paper has none), so that the paper's method and times still reproduce.
 #
 # Every value is an override by dotted key (the same as `--set KEY=VALUE`); `--set` on the
 # bench command line is applied after these.
@@ -43,6 +43,8 @@ systems:
       robot.cartesian.v_max: 0.03
       servo.U_r: 12.0
       servo.U_phi: 0.1745
+      servo.rest_px: 0.0
+      servo.rest_rad: 0.0
   lrmate_aca2040:
     label: LR Mate 200iD/7L + acA2040-35gc
     paper_label: LR Mate 200iD/7L
@@ -53,3 +55,5 @@ systems:
       robot.cartesian.w_max: 0.1
       servo.U_r: 210.0
       servo.U_phi: 0.1745
+      servo.rest_px: 0.0
+      servo.rest_rad: 0.0

@@ -10,9 +10,10 @@ servo:                  # the paper's pipeline (it gives no values; these are ou
   aligned_tol_px: 0.0   # px, "0 if aligned" tolerance of eq. (2)
   aligned_tol_rad: 0.0  # rad, "0 if aligned" tolerance of eq. (3)
   N: 5                  # moving-average size, eq. (4)-(5)
-  rest_px: 0.0          # px: rest once the filtered direction is within this (and rest_rad), until it leaves twice it; 0 = off
-  rest_rad: 0.0         # rad: the filtered orientation's band (0.5 px and 0.0035 rad stop the joint planner's re-planning
-                        # on every noisy detection at the goal, at up to the band's width in final precision)
+  rest_px: 0.3          # px: rest once the filtered direction is within this (and rest_rad); leave it when the mean of the
+                        # raw errors at rest is outside by two standard errors; 0 = off (the paper has no rest)
+  rest_rad: 0.001       # rad (0.06 deg): the orientation's band. The rest keeps the joint planner from re-planning on
+                        # every noisy detection at the goal (its jerk at the limit, a 30-60 Hz vibration)
 
 planner:
   name: joint           # joint | cartesian | ibvs | joint-position
