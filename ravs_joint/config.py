@@ -24,25 +24,66 @@ URDF_DIR = PACKAGE_DIR / "urdf"
 
 
 def load_yaml(path: str | Path, what: str = "file") -> dict[str, Any]:
-    """Read a YAML mapping from ``path``.
+    """Read a YAML mapping from ``path`` (UTF-8 text).
 
     Raises:
-        ConfigError: the file is missing, not valid YAML, or not a mapping.
+        ConfigError: the file is missing or a folder, not UTF-8 text, not valid YAML, or not a
+            mapping; the one-line message names the file (and the line of the problem).
     """
     p = Path(path)
     if not p.is_file():
         raise ConfigError(f"{what} not found: {p}")
+    text = _utf8_text(p, what)
     try:
-        data = yaml.safe_load(p.read_text())
+        data = yaml.safe_load(text)
     except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        where = f" (line {mark.line + 1})" if mark is not None else ""
-        raise ConfigError(f"{what} {p} is not valid YAML{where}: {getattr(exc, 'problem', exc)}") from None
+        raise ConfigError(f"{what} {p} is not valid YAML{_yaml_problem(exc, text)}") from None
     if data is None:
         data = {}
     if not isinstance(data, dict):
         raise ConfigError(f"{what} {p} must hold a mapping, not {type(data).__name__}")
     return data
+
+
+def _utf8_text(path: Path, what: str = "file") -> str:
+    """The contents of the file ``path``, decoded as UTF-8.
+
+    Raises:
+        ConfigError: the file cannot be read, holds binary data, or is text in another encoding
+            (e.g. a Latin-1 comment); the message names the file and, for a byte that is not
+            UTF-8, its offset (bytes from the start) and line.
+    """
+    try:
+        raw = path.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{what} {path} cannot be read: {exc.strerror or exc}") from None
+    if _looks_binary(raw):
+        raise ConfigError(f"{what} {path} is binary data, not UTF-8 text: give the YAML file itself")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        line = raw.count(b"\n", 0, exc.start) + 1
+        raise ConfigError(f"{what} {path} is not UTF-8 text: byte 0x{raw[exc.start]:02x} at offset {exc.start} "
+                          f"(line {line}) is not UTF-8; save it as UTF-8") from None
+
+
+def _looks_binary(raw: bytes) -> bool:
+    """True if ``raw`` looks like binary data rather than text: a NUL byte, or more than 5 % of
+    control bytes other than tab, line feed and carriage return in its first 4 KiB."""
+    head = raw[:4096]
+    controls = sum(1 for b in head if (b < 0x20 and b not in (0x09, 0x0A, 0x0D)) or b == 0x7F)
+    return b"\x00" in head or controls > 0.05 * len(head)
+
+
+def _yaml_problem(exc: yaml.YAMLError, text: str) -> str:
+    """`` (line N): what is wrong`` for a PyYAML error on ``text``, on one line."""
+    if isinstance(exc, yaml.reader.ReaderError):  # a control character: its position is in characters
+        line = text.count("\n", 0, exc.position) + 1
+        return f" (line {line}): character #x{exc.character:02x} is not allowed in YAML text; remove it"
+    mark = getattr(exc, "problem_mark", None)
+    where = f" (line {mark.line + 1})" if mark is not None else ""
+    problem = (getattr(exc, "problem", None) or str(exc)).strip()
+    return f"{where}: {problem.splitlines()[0] if problem else type(exc).__name__}"
 
 
 def available(kind: str) -> list[str]:

@@ -1,0 +1,85 @@
+"""Bad input on the command line (issue 14): each is exit status 2 with one line naming the file,
+field or argument and what would fix it, never a traceback."""
+
+from __future__ import annotations
+
+import random
+from pathlib import Path
+
+import pytest
+import yaml
+
+from ravs_joint.cli import main
+from ravs_joint.config import CONFIG_DIR
+from ravs_joint.sim.resolve import resolve_config
+
+from conftest import arm7_args
+
+SHORT = ["--duration", "0.05"]   # a run that is wrongly accepted still ends quickly
+
+
+def refusal(capsys: pytest.CaptureFixture[str], *args: str) -> str:
+    """The one error line of ``ravs-joint ARGS``, which must exit with status 2 and no traceback."""
+    code = main([str(a) for a in args])
+    err = capsys.readouterr().err
+    assert code == 2, (code, err)
+    assert "Traceback" not in err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    return lines[0]
+
+
+def arm7(*extra: str, limits: bool = True) -> list[str]:
+    """``--urdf`` options of the 7-DoF test arm (with its limits YAML unless ``limits`` is False)."""
+    a = arm7_args()
+    return ["--urdf", a["urdf"], "--ee-frame", "flange", f"--home-q={a['home_q']}",
+            *(["--limits", a["limits"]] if limits else []), *extra]
+
+
+def robot_yaml(tmp_path: Path, **keys: object) -> Path:
+    """A robot YAML for the test arm with ``keys`` added (no limits: the arm's are in its limits file)."""
+    a = arm7_args()
+    path = tmp_path / "arm7.yaml"
+    path.write_text(yaml.safe_dump({"name": "arm7", "urdf": a["urdf"], "ee_frame": "flange",
+                                    "home_q": [float(x) for x in a["home_q"].split(",")], **keys}))
+    return path
+
+
+# --- 1, 2: files that are not UTF-8 text ---------------------------------------------------
+
+BINARY = {"random bytes": random.Random(14).randbytes(400), "control bytes": bytes(range(32)) * 8}
+
+
+def _file_args(kind: str, path: Path, tmp_path: Path) -> list[str]:
+    if kind == "limits":
+        return ["check-robot", *arm7(limits=False), "--limits", str(path)]
+    if kind == "robot":
+        return ["check-robot", "--robot", str(path)]
+    return ["servo", "--robot", "ur5e", "--camera", str(path), "--out", str(tmp_path / "out"), *SHORT]
+
+
+@pytest.mark.parametrize("content", BINARY, ids=list(BINARY))
+@pytest.mark.parametrize("kind", ["limits", "robot", "camera"])
+def test_a_binary_yaml_file_is_not_text(tmp_path, capsys, kind, content):
+    path = tmp_path / f"{kind}.yaml"
+    path.write_bytes(BINARY[content])
+    line = refusal(capsys, *_file_args(kind, path, tmp_path))
+    assert str(path) in line and "not UTF-8 text" in line, line
+
+
+def test_a_latin1_comment_names_the_file_byte_and_line(tmp_path, capsys):
+    path = tmp_path / "limits.yaml"
+    text = Path(arm7_args()["limits"]).read_text() + "# café\n"
+    path.write_bytes(text.encode("latin-1"))
+    offset, line_no = text.encode("latin-1").index(b"\xe9"), text.count("\n")
+    line = refusal(capsys, "check-robot", *arm7(limits=False), "--limits", str(path))
+    assert str(path) in line and "not UTF-8 text" in line, line
+    assert f"offset {offset}" in line and f"line {line_no}" in line and "save it as UTF-8" in line, line
+
+
+def test_a_control_character_in_a_yaml_text_file_is_one_line(tmp_path, capsys):
+    path = tmp_path / "limits.yaml"
+    text = Path(arm7_args()["limits"]).read_text()
+    path.write_text(text + "# a stray \x01 byte\n")
+    line = refusal(capsys, "check-robot", *arm7(limits=False), "--limits", str(path))
+    assert str(path) in line and f"not valid YAML (line {text.count(chr(10)) + 1})" in line and "#x01" in line, line
