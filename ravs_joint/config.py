@@ -223,7 +223,8 @@ def at_least(minimum: int) -> Check:
 
 
 def boolean(value: Any, where: str) -> bool:
-    """``value`` if it is exactly true or false (YAML ``true``/``false``; not 1, not 'yes')."""
+    """``value`` if it is exactly true or false: what YAML reads as a boolean (``true``/``false``,
+    ``True``, ``yes``/``no``, ``on``/``off``...), not 1, not a string such as 'flase'."""
     if not isinstance(value, bool):
         raise ConfigError(f"{where}: expected true or false, got {value!r}")
     return value

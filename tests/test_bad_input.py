@@ -83,3 +83,24 @@ def test_a_control_character_in_a_yaml_text_file_is_one_line(tmp_path, capsys):
     path.write_text(text + "# a stray \x01 byte\n")
     line = refusal(capsys, "check-robot", *arm7(limits=False), "--limits", str(path))
     assert str(path) in line and f"not valid YAML (line {text.count(chr(10)) + 1})" in line and "#x01" in line, line
+
+
+# --- 3: booleans are true or false -----------------------------------------------------------
+
+@pytest.mark.parametrize("value", ["flase", "maybe", "1"])
+def test_set_default_limits_takes_only_a_boolean(tmp_path, capsys, value):
+    line = refusal(capsys, "servo", *arm7(limits=False), "--set", f"robot.default_limits={value}",
+                   "--out", str(tmp_path / "out"), *SHORT)
+    assert "robot.default_limits" in line and f"got {yaml.safe_load(value)!r}" in line and "true or false" in line, line
+
+
+def test_default_limits_in_a_robot_yaml_takes_only_a_boolean(tmp_path, capsys):
+    line = refusal(capsys, "check-robot", "--robot", str(robot_yaml(tmp_path, default_limits="maybe")))
+    assert "robot.default_limits" in line and "'maybe'" in line, line
+
+
+@pytest.mark.parametrize("spelling", ["true", "True", "on", "yes"])
+def test_yaml_spellings_of_true_opt_in(tmp_path, capsys, spelling):
+    path = robot_yaml(tmp_path)
+    path.write_text(path.read_text() + f"default_limits: {spelling}\n")
+    assert main(["check-robot", "--robot", str(path)]) == 0, capsys.readouterr().err

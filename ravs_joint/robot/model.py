@@ -31,6 +31,7 @@ from typing import Any, Mapping, Sequence
 import numpy as np
 import pinocchio as pin
 
+from ..config import boolean
 from ..errors import ConfigError, RobotModelError
 from ..transforms import pose_from_xyzrpy
 from .limits import JointLimits, merge_limits
@@ -145,7 +146,8 @@ class RobotModel:
         """Build from a robot configuration mapping (``configs/robots/*.yaml`` schema).
 
         Keys: ``urdf``, ``ee_frame``, ``camera_mount`` (6 numbers), ``lock``, ``home_q``,
-        ``joints`` (per-joint limits), ``default_limits``, ``name``. Other keys (``T_R``,
+        ``joints`` (per-joint limits), ``default_limits`` (true or false, nothing else: a
+        misspelt ``flase`` must not opt into the defaults), ``name``. Other keys (``T_R``,
         ``cartesian``, ``servo``, ``description``, ``limits_source``) belong to other modules.
         """
         for key in ("urdf", "ee_frame"):
@@ -157,9 +159,9 @@ class RobotModel:
         joints = cfg.get("joints") or {}
         if not isinstance(joints, Mapping) or not all(isinstance(v, Mapping) for v in joints.values()):
             raise RobotModelError("robot config: 'joints' must map joint names to {velocity, acceleration, jerk}")
+        default_limits = boolean(cfg.get("default_limits", False), "robot.default_limits")
         return cls(cfg["urdf"], cfg["ee_frame"], camera_mount=cfg.get("camera_mount"), lock=cfg.get("lock") or {},
-                   joint_limits=joints, home=cfg.get("home_q"), default_limits=bool(cfg.get("default_limits", False)),
-                   name=cfg.get("name"))
+                   joint_limits=joints, home=cfg.get("home_q"), default_limits=default_limits, name=cfg.get("name"))
 
     # ------------------------------------------------------------------ kinematics
     @property
