@@ -30,6 +30,10 @@ def parse_initial(spec: str, index: int = 0) -> tuple[str, tuple[float, float, f
     """``--initial`` value: a set name (with ``index``) or ``DX_MM,DY_MM,DPHI_DEG``.
 
     Returns ``(label, (dx_mm, dy_mm, dphi_deg))``.
+
+    Raises:
+        ConfigError: an unknown set, a malformed error, or an ``index`` other than the default 0
+            with an explicit error (only the runs of a set have an index).
     """
     if spec in SETS:
         return spec, initial_error(spec, index)
@@ -40,4 +44,7 @@ def parse_initial(spec: str, index: int = 0) -> tuple[str, tuple[float, float, f
         vals = ()
     if len(vals) != 3 or not all(np.isfinite(vals)):
         raise ConfigError(f"--initial: expected small, large or DX_MM,DY_MM,DPHI_DEG, got {spec!r}")
+    if int(index) != 0:
+        raise ConfigError(f"--index {index}: only the runs of --initial small or large have an index; "
+                          f"--initial={spec} gives the error itself, so drop --index")
     return "custom", vals  # type: ignore[return-value]

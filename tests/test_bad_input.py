@@ -104,3 +104,15 @@ def test_yaml_spellings_of_true_opt_in(tmp_path, capsys, spelling):
     path = robot_yaml(tmp_path)
     path.write_text(path.read_text() + f"default_limits: {spelling}\n")
     assert main(["check-robot", "--robot", str(path)]) == 0, capsys.readouterr().err
+
+
+# --- 4: --index with an explicit --initial -------------------------------------------------
+
+def test_index_with_an_explicit_initial_error_is_refused(tmp_path, capsys):
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--initial=10,10,5", "--index", "11",
+                   "--out", str(tmp_path / "out"), *SHORT)
+    assert "--index 11" in line and "--initial" in line and "small or large" in line, line
+
+
+def test_the_default_index_goes_with_an_explicit_initial_error():
+    assert resolve_config(robot="ur5e", initial="10,10,5", index=0)["initial"]["set"] == "custom"
