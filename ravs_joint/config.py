@@ -16,11 +16,12 @@ from typing import Any, Callable, ClassVar, Iterable, Mapping
 
 import yaml
 
-from .errors import ConfigError
+from .errors import ConfigError, RavsError
 
 PACKAGE_DIR = Path(__file__).resolve().parent
 CONFIG_DIR = PACKAGE_DIR / "configs"
 URDF_DIR = PACKAGE_DIR / "urdf"
+YAML_SUFFIXES = (".yaml", ".yml")
 
 
 def load_yaml(path: str | Path, what: str = "file") -> dict[str, Any]:
@@ -31,6 +32,7 @@ def load_yaml(path: str | Path, what: str = "file") -> dict[str, Any]:
             mapping; the one-line message names the file (and the line of the problem).
     """
     p = Path(path)
+    refuse_folder(p, what, YAML_SUFFIXES)
     if not p.is_file():
         raise ConfigError(f"{what} not found: {p}")
     text = _utf8_text(p, what)
@@ -43,6 +45,26 @@ def load_yaml(path: str | Path, what: str = "file") -> dict[str, Any]:
     if not isinstance(data, dict):
         raise ConfigError(f"{what} {p} must hold a mapping, not {type(data).__name__}")
     return data
+
+
+def refuse_folder(path: str | Path, what: str, suffixes: tuple[str, ...] = (),
+                  error: type[RavsError] = ConfigError) -> None:
+    """Refuse a folder given where a file is expected, saying so rather than "not found".
+
+    Args:
+        what: the file's name in the message (``limits file``, ``URDF``...).
+        suffixes: the file's expected endings; up to three files of the folder with one are named.
+        error: the error class to raise.
+
+    Raises:
+        error: ``path`` is a folder.
+    """
+    p = Path(path).expanduser()
+    if not p.is_dir():
+        return
+    inside = sorted(f.name for f in p.iterdir() if f.is_file() and f.suffix in suffixes)[:3]
+    hint = f" (it holds {', '.join(inside)})" if inside else ""
+    raise error(f"{what} {p} is a folder, not a file: give the path of the file itself{hint}")
 
 
 def _utf8_text(path: Path, what: str = "file") -> str:
@@ -95,15 +117,18 @@ def load_named(kind: str, name_or_path: str) -> dict[str, Any]:
     """Load a packaged configuration by name, or any YAML file by path.
 
     Raises:
-        ConfigError: neither a packaged name nor an existing file; the message lists the names.
+        ConfigError: neither a packaged name nor an existing file (a folder is named as one);
+            the message lists the names.
     """
     p = Path(name_or_path)
-    if p.suffix in (".yaml", ".yml") or p.is_file():
-        return load_yaml(p, what=f"{kind[:-1] if kind.endswith('s') else kind} file")
+    singular = kind[:-1] if kind.endswith("s") else kind
+    if p.suffix in YAML_SUFFIXES or p.is_file():
+        return load_yaml(p, what=f"{singular} file")
     packaged = CONFIG_DIR / kind / f"{name_or_path}.yaml"
     if packaged.is_file():
         return load_yaml(packaged, what=f"{kind} config")
-    raise ConfigError(f"unknown {kind[:-1] if kind.endswith('s') else kind} '{name_or_path}' (known: {', '.join(available(kind))})")
+    refuse_folder(p, f"{singular} file", YAML_SUFFIXES)
+    raise ConfigError(f"unknown {singular} '{name_or_path}' (known: {', '.join(available(kind))})")
 
 
 def deep_merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:

@@ -116,3 +116,28 @@ def test_index_with_an_explicit_initial_error_is_refused(tmp_path, capsys):
 
 def test_the_default_index_goes_with_an_explicit_initial_error():
     assert resolve_config(robot="ur5e", initial="10,10,5", index=0)["initial"]["set"] == "custom"
+
+
+# --- 5: a folder where a file is expected --------------------------------------------------
+
+def _folder_args(option: str, folder: Path, out: Path) -> list[str]:
+    if option == "--limits":
+        return ["check-robot", *arm7(limits=False), "--limits", str(folder)]
+    if option == "--urdf":
+        return ["check-robot", "--urdf", str(folder), "--ee-frame", "flange"]
+    if option == "--robot":
+        return ["check-robot", "--robot", str(folder)]
+    if option.startswith("detector."):   # a file given by --set: the cnn's weights, the classical's shape
+        detector = "cnn" if option == "detector.weights" else "classical"
+        return ["servo", "--robot", "ur5e", "--detector", detector, "--set", f"{option}={folder}",
+                "--out", str(out), *SHORT]
+    return ["servo", "--robot", "ur5e", option, str(folder), "--out", str(out), *SHORT]
+
+
+@pytest.mark.parametrize("option", ["--limits", "--urdf", "--robot", "--camera", "--task", "detector.weights",
+                                    "detector.classical.shape"])
+def test_a_folder_given_for_a_file_is_called_a_folder(tmp_path, capsys, option):
+    folder = tmp_path / "somedir"
+    folder.mkdir()
+    line = refusal(capsys, *_folder_args(option, folder, tmp_path / "out"))
+    assert str(folder) in line and "is a folder, not a file" in line, line

@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..config import refuse_folder
 from ..errors import ConfigError
 from .edges import iso_crossings
 from .obb import OBB
@@ -78,6 +79,7 @@ class ShapeModel:
             ConfigError: missing, unreadable or not a shape file.
         """
         p = Path(path)
+        refuse_folder(p, "shape model", (".npz",))
         if not p.is_file():
             raise ConfigError(f"shape model {path}: no such file")
         try:

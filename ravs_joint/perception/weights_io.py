@@ -11,6 +11,7 @@ from typing import Any
 
 import torch
 
+from ..config import refuse_folder
 from ..errors import ConfigError
 from .nets import LocatorNet, RefinerNet
 
@@ -30,6 +31,7 @@ def load_weights(path: str | Path) -> tuple[LocatorNet, RefinerNet, dict[str, An
         ConfigError: missing, unreadable or not a ravs-joint detector file.
     """
     p = Path(path)
+    refuse_folder(p, "detector weights", (".pt",))
     if not p.is_file():
         raise ConfigError(f"detector weights {path}: no such file")
     try:

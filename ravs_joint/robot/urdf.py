@@ -21,7 +21,7 @@ from typing import Iterator, Mapping
 
 import pinocchio as pin
 
-from ..config import URDF_DIR
+from ..config import URDF_DIR, refuse_folder
 from ..errors import RobotModelError
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
@@ -54,7 +54,8 @@ def resolve_urdf(source: str | Path) -> Path:
     """Path of a URDF given as a file, a packaged name, ``erd:<relative path>`` or an example-robot-data name.
 
     Raises:
-        RobotModelError: nothing matches; the message says what was tried.
+        RobotModelError: nothing matches, or ``source`` is a folder (and no example-robot-data
+            name); the message says what was tried.
     """
     s = str(source)
     p = Path(s).expanduser()
@@ -62,9 +63,13 @@ def resolve_urdf(source: str | Path) -> Path:
         return p.resolve()
     if (URDF_DIR / s).is_file():
         return URDF_DIR / s
-    if s.startswith("erd:") or not s.endswith(".urdf"):
-        return _example_robot_data_urdf(s)
-    raise RobotModelError(f"URDF file not found: {s}")
+    try:
+        if s.startswith("erd:") or not s.endswith(".urdf"):
+            return _example_robot_data_urdf(s)
+        raise RobotModelError(f"URDF file not found: {s}")
+    except RobotModelError:
+        refuse_folder(p, "URDF", (".urdf",), RobotModelError)
+        raise
 
 
 def _example_robot_data_urdf(s: str) -> Path:
