@@ -15,6 +15,11 @@ import numpy as np
 from .config import check_keys, mapping, number, positive
 from .errors import ConfigError
 
+#: Highest frame rate accepted (Hz). The servo re-plans once per frame and the robot's controller
+#: must tick several times per frame (T_R << T_D); the fastest packaged controller runs at 1 kHz
+#: (Franka's FCI), so a faster camera could not be followed by any of them.
+MAX_FPS = 1000.0
+
 _KEYS = {"name", "width", "height", "fx", "fy", "cx", "cy", "fps", "description", "lens", "shutter", "servo", "exposure"}
 
 
@@ -26,7 +31,7 @@ class Camera:
         width, height: image size (px).
         fx, fy: focal lengths (px).
         cx, cy: principal point (px).
-        fps: frame rate (Hz); the detection period is ``T_D = 1 / fps``.
+        fps: frame rate (Hz), at most :data:`MAX_FPS`; the detection period is ``T_D = 1 / fps``.
 
     Optional YAML keys: ``name``, ``description``, ``lens``, ``shutter`` (documentation only),
     ``servo`` (pipeline parameters for this camera, e.g. ``U_r`` in its pixels) and ``exposure``
@@ -54,8 +59,8 @@ class Camera:
         width = int(positive(cfg["width"], f"{where}.width"))
         height = int(positive(cfg["height"], f"{where}.height"))
         cam = cls(width, height, positive(cfg["fx"], f"{where}.fx"), positive(cfg["fy"], f"{where}.fy"),
-                  number(cfg["cx"], f"{where}.cx"), number(cfg["cy"], f"{where}.cy"), positive(cfg["fps"], f"{where}.fps"),
-                  str(cfg.get("name", where)))
+                  number(cfg["cx"], f"{where}.cx"), number(cfg["cy"], f"{where}.cy"),
+                  frame_rate(cfg["fps"], f"{where}.fps"), str(cfg.get("name", where)))
         if not (0 <= cam.cx <= width and 0 <= cam.cy <= height):
             raise ConfigError(f"{where}: principal point ({cam.cx}, {cam.cy}) outside the {width}x{height} image")
         return cam
@@ -84,3 +89,17 @@ class Camera:
     def contains(self, uv: np.ndarray, margin: float = 0.0) -> bool:
         """True if pixel ``uv`` (2,) lies inside the image, ``margin`` px from the border."""
         return bool(margin <= uv[0] <= self.width - margin and margin <= uv[1] <= self.height - margin)
+
+
+def frame_rate(value: Any, where: str) -> float:
+    """``value`` as a frame rate (Hz): positive, finite and at most :data:`MAX_FPS`.
+
+    Raises:
+        ConfigError: not such a number; the message prints the rate as given.
+    """
+    fps = positive(value, where)
+    if fps > MAX_FPS:
+        raise ConfigError(f"{where}: {fps:.15g} Hz is above the maximum of {MAX_FPS:g} Hz (the servo plans once per "
+                          f"frame and no packaged robot's controller ticks faster than {MAX_FPS:g} Hz); "
+                          "give the camera's real frame rate")
+    return fps

@@ -141,3 +141,24 @@ def test_a_folder_given_for_a_file_is_called_a_folder(tmp_path, capsys, option):
     folder.mkdir()
     line = refusal(capsys, *_folder_args(option, folder, tmp_path / "out"))
     assert str(folder) in line and "is a folder, not a file" in line, line
+
+
+# --- 6: the camera's frame rate --------------------------------------------------------------
+
+def _camera(tmp_path: Path, fps: float) -> Path:
+    cfg = yaml.safe_load((CONFIG_DIR / "cameras" / "d435.yaml").read_text())
+    path = tmp_path / "fast.yaml"
+    path.write_text(yaml.safe_dump({**cfg, "name": "fast", "fps": fps}))
+    return path
+
+
+def test_a_frame_rate_above_the_maximum_is_refused_with_its_value(tmp_path, capsys):
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--camera", str(_camera(tmp_path, 100000)),
+                   "--out", str(tmp_path / "out"), *SHORT)
+    assert "camera.fps" in line and "100000" in line and "1000 Hz" in line and "0.0000" not in line, line
+
+
+def test_a_frame_rate_above_the_controller_rate_names_both_rates(tmp_path, capsys):
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--camera", str(_camera(tmp_path, 600)),
+                   "--out", str(tmp_path / "out"), *SHORT)   # the UR5e's controller runs at 500 Hz
+    assert "camera.fps 600" in line and "500 Hz" in line and "sim.T_R" in line, line

@@ -97,11 +97,15 @@ class SimSpec:
     tracking: Tracking
 
     @classmethod
-    def from_config(cls, cfg: Mapping[str, Any], T_D: float, where: str = "sim") -> "SimSpec":
+    def from_config(cls, cfg: Mapping[str, Any], fps: float, where: str = "sim") -> "SimSpec":
+        """Check the section against the camera's frame rate ``fps`` (Hz): a controller period
+        ``T_R`` of at least one frame period cannot follow the plans."""
         check_keys(mapping(cfg, where), {"duration", "T_R", "lag_tau", "dead_ticks"}, where)
         T_R = positive(cfg.get("T_R"), f"{where}.T_R")
-        if T_R >= T_D:
-            raise ConfigError(f"{where}.T_R {T_R} s must be shorter than the camera's frame period {T_D:.4f} s (T_R << T_D)")
+        if T_R * fps >= 1.0:
+            raise ConfigError(f"{where}.T_R {T_R:g} s (a {1.0 / T_R:g} Hz controller) must be shorter than the camera's "
+                              f"frame period (T_R << T_D): camera.fps {fps:g} Hz is a frame every {1.0 / fps:.3g} s; "
+                              f"give a camera.fps well below {1.0 / T_R:g} Hz")
         tracking = Tracking.from_config({k: cfg[k] for k in ("lag_tau", "dead_ticks") if k in cfg}, where)
         return cls(positive(cfg.get("duration"), f"{where}.duration"), T_R, tracking)
 
@@ -178,7 +182,7 @@ class RunSpec:
                    camera, TaskSpec.from_config(cfg["task"]), SceneSpec.from_config(cfg["scene"]),
                    InitialSpec.from_config(cfg["initial"]), ServoParams.from_config(cfg["servo"]),
                    PlannerSpec.from_config(cfg["planner"]), DetectorSpec.from_config(cfg["detector"]),
-                   SimSpec.from_config(cfg["sim"], camera.T_D), RunCriteria.from_config(cfg["run"]), run_seed(cfg),
+                   SimSpec.from_config(cfg["sim"], camera.fps), RunCriteria.from_config(cfg["run"]), run_seed(cfg),
                    non_negative(cfg["camera"].get("exposure", cfg["scene"].get("exposure", 0.004)), "camera.exposure"))
         spec.task.distance(camera.name)   # a distance for this camera, or a clear error now
         return spec
