@@ -162,3 +162,25 @@ def test_a_frame_rate_above_the_controller_rate_names_both_rates(tmp_path, capsy
     line = refusal(capsys, "servo", "--robot", "ur5e", "--camera", str(_camera(tmp_path, 600)),
                    "--out", str(tmp_path / "out"), *SHORT)   # the UR5e's controller runs at 500 Hz
     assert "camera.fps 600" in line and "500 Hz" in line and "sim.T_R" in line, line
+
+
+# --- 7: a continuous joint without <limit> -----------------------------------------------------
+
+_LINK = ('<link name="{}"><inertial><mass value="1"/>'
+         '<inertia ixx="0.01" iyy="0.01" izz="0.01" ixy="0" ixz="0" iyz="0"/></inertial></link>')
+_LIMIT = '<limit lower="-3" upper="3" velocity="2" effort="10"/>'
+_URDF = ('<?xml version="1.0"?><robot name="cont3">' + "".join(_LINK.format(n) for n in ("base", "l1", "l2", "l3"))
+         + f'<joint name="j1" type="revolute"><parent link="base"/><child link="l1"/><axis xyz="0 0 1"/>{_LIMIT}</joint>'
+         + '<joint name="j2" type="revolute"><parent link="l1"/><child link="l2"/><origin xyz="0.3 0 0"/>'
+         + f'<axis xyz="0 1 0"/>{_LIMIT}</joint>'
+         + '<joint name="wrist" type="continuous"><parent link="l2"/><child link="l3"/><origin xyz="0.3 0 0"/>'
+         + '<axis xyz="0 0 1"/></joint></robot>')
+
+
+def test_a_continuous_joint_without_a_limit_tag_asks_for_a_velocity(tmp_path, capsys):
+    urdf, limits = tmp_path / "cont3.urdf", tmp_path / "cont3_limits.yaml"
+    urdf.write_text(_URDF)
+    limits.write_text(yaml.safe_dump({"joints": {n: {"acceleration": 5.0, "jerk": 50.0} for n in ("j1", "j2", "wrist")}}))
+    line = refusal(capsys, "check-robot", "--urdf", str(urdf), "--ee-frame", "l3", "--limits", str(limits))
+    assert "the URDF gives no velocity limit" in line and "'wrist'" in line, line
+    assert "joints.wrist.velocity" in line and "--limits" in line and "inf" not in line, line

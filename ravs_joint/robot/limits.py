@@ -76,8 +76,7 @@ def merge_limits(m: pin.Model, names: Sequence[str], kinds: Sequence[str],
         bad = sorted(set(entry) - set(_KEYS))
         if bad:
             raise RobotModelError(f"limits of joint '{jname}': unknown key(s) {', '.join(bad)} ({', '.join(_KEYS)})")
-        v = entry.get("velocity", float(m.velocityLimit[joint.idx_v]))
-        vel[i] = _positive_limit(v, jname, "velocity", "rad/s")
+        vel[i] = _velocity_limit(entry, jname, kind, float(m.velocityLimit[joint.idx_v]))
         acc[i] = _derivative_limit(entry, jname, "acceleration", "rad/s^2", default_limits, DEFAULT_ACCEL_PER_VEL * vel[i])
         jerk[i] = _derivative_limit(entry, jname, "jerk", "rad/s^3", default_limits, DEFAULT_JERK_PER_ACCEL * acc[i])
         if kind == "continuous":
@@ -96,6 +95,22 @@ def _position_range(m: pin.Model, joint: Any, jname: str, entry: Mapping[str, An
     if not (np.isfinite(lo) and np.isfinite(hi) and lo < hi):
         raise RobotModelError(f"joint '{jname}': invalid position range [{lo}, {hi}] in the URDF")
     return _software_range(jname, entry, lo, hi)
+
+
+def _velocity_limit(entry: Mapping[str, Any], jname: str, kind: str, urdf_value: float) -> float:
+    """The velocity limit (rad/s; m/s for a prismatic joint): the YAML's, else the URDF's
+    ``urdf_value``, else refused saying where to give it (a continuous joint may have no ``<limit>``)."""
+    unit = "m/s" if kind == "prismatic" else "rad/s"
+    if "velocity" in entry:
+        return _positive_limit(entry["velocity"], jname, "velocity", unit)
+    if np.isfinite(urdf_value) and urdf_value > 0.0:
+        return urdf_value
+    gives = (f"a velocity limit of {urdf_value:g} {unit}" if np.isfinite(urdf_value) else
+             "no velocity limit" + (" (a continuous joint without <limit>)" if kind == "continuous" else ""))
+    raise RobotModelError(
+        f"joint '{jname}': the URDF gives {gives}: give joints.{jname}.velocity ({unit}) in a limits YAML "
+        "(--limits FILE), with its acceleration and jerk unless default_limits is true (which derives those two "
+        "from the velocity)")
 
 
 def _derivative_limit(entry: Mapping[str, Any], jname: str, what: str, unit: str, default_limits: bool,
