@@ -62,7 +62,10 @@ def refuse_folder(path: str | Path, what: str, suffixes: tuple[str, ...] = (),
     p = Path(path).expanduser()
     if not p.is_dir():
         return
-    inside = sorted(f.name for f in p.iterdir() if f.is_file() and f.suffix in suffixes)[:3]
+    try:
+        inside = sorted(f.name for f in p.iterdir() if f.is_file() and f.suffix in suffixes)[:3]
+    except OSError:  # an unreadable folder: say what it is all the same
+        inside = []
     hint = f" (it holds {', '.join(inside)})" if inside else ""
     raise error(f"{what} {p} is a folder, not a file: give the path of the file itself{hint}")
 
@@ -80,7 +83,7 @@ def _utf8_text(path: Path, what: str = "file") -> str:
     except OSError as exc:
         raise ConfigError(f"{what} {path} cannot be read: {exc.strerror or exc}") from None
     if _looks_binary(raw):
-        raise ConfigError(f"{what} {path} is binary data, not UTF-8 text: give the YAML file itself")
+        raise ConfigError(f"{what} {path} is binary data, not UTF-8 text: give the YAML file itself, saved as UTF-8")
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError as exc:

@@ -29,11 +29,10 @@ def refusal(capsys: pytest.CaptureFixture[str], *args: str) -> str:
     return lines[0]
 
 
-def arm7(*extra: str, limits: bool = True) -> list[str]:
-    """``--urdf`` options of the 7-DoF test arm (with its limits YAML unless ``limits`` is False)."""
+def arm7() -> list[str]:
+    """``--urdf`` options of the 7-DoF test arm without its limits YAML (no acceleration or jerk limits)."""
     a = arm7_args()
-    return ["--urdf", a["urdf"], "--ee-frame", "flange", f"--home-q={a['home_q']}",
-            *(["--limits", a["limits"]] if limits else []), *extra]
+    return ["--urdf", a["urdf"], "--ee-frame", "flange", f"--home-q={a['home_q']}"]
 
 
 def robot_yaml(tmp_path: Path, **keys: object) -> Path:
@@ -52,7 +51,7 @@ BINARY = {"random bytes": random.Random(14).randbytes(400), "control bytes": byt
 
 def _file_args(kind: str, path: Path, tmp_path: Path) -> list[str]:
     if kind == "limits":
-        return ["check-robot", *arm7(limits=False), "--limits", str(path)]
+        return ["check-robot", *arm7(), "--limits", str(path)]
     if kind == "robot":
         return ["check-robot", "--robot", str(path)]
     return ["servo", "--robot", "ur5e", "--camera", str(path), "--out", str(tmp_path / "out"), *SHORT]
@@ -72,7 +71,7 @@ def test_a_latin1_comment_names_the_file_byte_and_line(tmp_path, capsys):
     text = Path(arm7_args()["limits"]).read_text() + "# café\n"
     path.write_bytes(text.encode("latin-1"))
     offset, line_no = text.encode("latin-1").index(b"\xe9"), text.count("\n")
-    line = refusal(capsys, "check-robot", *arm7(limits=False), "--limits", str(path))
+    line = refusal(capsys, "check-robot", *arm7(), "--limits", str(path))
     assert str(path) in line and "not UTF-8 text" in line, line
     assert f"offset {offset}" in line and f"line {line_no}" in line and "save it as UTF-8" in line, line
 
@@ -81,7 +80,7 @@ def test_a_control_character_in_a_yaml_text_file_is_one_line(tmp_path, capsys):
     path = tmp_path / "limits.yaml"
     text = Path(arm7_args()["limits"]).read_text()
     path.write_text(text + "# a stray \x01 byte\n")
-    line = refusal(capsys, "check-robot", *arm7(limits=False), "--limits", str(path))
+    line = refusal(capsys, "check-robot", *arm7(), "--limits", str(path))
     assert str(path) in line and f"not valid YAML (line {text.count(chr(10)) + 1})" in line and "#x01" in line, line
 
 
@@ -89,7 +88,7 @@ def test_a_control_character_in_a_yaml_text_file_is_one_line(tmp_path, capsys):
 
 @pytest.mark.parametrize("value", ["flase", "maybe", "1"])
 def test_set_default_limits_takes_only_a_boolean(tmp_path, capsys, value):
-    line = refusal(capsys, "servo", *arm7(limits=False), "--set", f"robot.default_limits={value}",
+    line = refusal(capsys, "servo", *arm7(), "--set", f"robot.default_limits={value}",
                    "--out", str(tmp_path / "out"), *SHORT)
     assert "robot.default_limits" in line and f"got {yaml.safe_load(value)!r}" in line and "true or false" in line, line
 
@@ -122,7 +121,7 @@ def test_the_default_index_goes_with_an_explicit_initial_error():
 
 def _folder_args(option: str, folder: Path, out: Path) -> list[str]:
     if option == "--limits":
-        return ["check-robot", *arm7(limits=False), "--limits", str(folder)]
+        return ["check-robot", *arm7(), "--limits", str(folder)]
     if option == "--urdf":
         return ["check-robot", "--urdf", str(folder), "--ee-frame", "flange"]
     if option == "--robot":
@@ -180,7 +179,11 @@ _URDF = ('<?xml version="1.0"?><robot name="cont3">' + "".join(_LINK.format(n) f
 def test_a_continuous_joint_without_a_limit_tag_asks_for_a_velocity(tmp_path, capsys):
     urdf, limits = tmp_path / "cont3.urdf", tmp_path / "cont3_limits.yaml"
     urdf.write_text(_URDF)
-    limits.write_text(yaml.safe_dump({"joints": {n: {"acceleration": 5.0, "jerk": 50.0} for n in ("j1", "j2", "wrist")}}))
+    joints = {n: {"acceleration": 5.0, "jerk": 50.0} for n in ("j1", "j2", "wrist")}
+    limits.write_text(yaml.safe_dump({"joints": joints}))
     line = refusal(capsys, "check-robot", "--urdf", str(urdf), "--ee-frame", "l3", "--limits", str(limits))
     assert "the URDF gives no velocity limit" in line and "'wrist'" in line, line
     assert "joints.wrist.velocity" in line and "--limits" in line and "inf" not in line, line
+    joints["wrist"]["velocity"] = 3.0
+    limits.write_text(yaml.safe_dump({"joints": joints}))
+    assert main(["check-robot", "--urdf", str(urdf), "--ee-frame", "l3", "--limits", str(limits)]) == 0   # the fix it names

@@ -63,13 +63,14 @@ def resolve_urdf(source: str | Path) -> Path:
         return p.resolve()
     if (URDF_DIR / s).is_file():
         return URDF_DIR / s
-    try:
-        if s.startswith("erd:") or not s.endswith(".urdf"):
+    if s.startswith("erd:") or not s.endswith(".urdf"):
+        try:
             return _example_robot_data_urdf(s)
-        raise RobotModelError(f"URDF file not found: {s}")
-    except RobotModelError:
-        refuse_folder(p, "URDF", (".urdf",), RobotModelError)
-        raise
+        except RobotModelError:
+            refuse_folder(p, "URDF", (".urdf",), RobotModelError)   # a folder, not an example-robot-data name
+            raise
+    refuse_folder(p, "URDF", (".urdf",), RobotModelError)
+    raise RobotModelError(f"URDF file not found: {s}")
 
 
 def _example_robot_data_urdf(s: str) -> Path:
