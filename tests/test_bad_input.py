@@ -187,3 +187,45 @@ def test_a_continuous_joint_without_a_limit_tag_asks_for_a_velocity(tmp_path, ca
     joints["wrist"]["velocity"] = 3.0
     limits.write_text(yaml.safe_dump({"joints": joints}))
     assert main(["check-robot", "--urdf", str(urdf), "--ee-frame", "l3", "--limits", str(limits)]) == 0   # the fix it names
+
+
+# --- 8: a duration whose per-tick records cannot fit -----------------------------------------
+
+def test_a_duration_whose_records_exceed_the_budget_is_refused_before_the_output_folder(tmp_path, capsys):
+    out = tmp_path / "out"
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--duration", "1e9", "--out", out)
+    assert "--duration" in line and "1e+09 s" in line and "2 GiB" in line and "at most" in line, line
+    assert "Unable to allocate" not in line and not out.exists(), line
+
+
+def test_the_longest_duration_that_fits_is_accepted():
+    from ravs_joint.errors import ConfigError
+    from ravs_joint.sim.records import check_duration, max_duration
+    longest = max_duration(0.002, 6)
+    assert longest > 3600, "an hour of a 500 Hz, 6-joint run fits"
+    check_duration(longest, 0.002, 6)
+    with pytest.raises(ConfigError, match="at most"):
+        check_duration(1.01 * longest, 0.002, 6)
+
+
+def test_the_duration_help_names_the_record_budget(capsys):
+    with pytest.raises(SystemExit):
+        main(["servo", "--help"])
+    assert "2 GiB" in " ".join(capsys.readouterr().out.split())
+
+
+def test_a_refusal_during_a_run_removes_only_the_folder_the_run_created(tmp_path, capsys, monkeypatch):
+    import ravs_joint.sim.run as run
+    from ravs_joint.errors import ConfigError
+
+    def refuse(*args, **kwargs):
+        raise ConfigError("refused during the run")
+    monkeypatch.setattr(run, "simulate_built", refuse)
+    new = tmp_path / "new" / "out"
+    assert "refused during the run" in refusal(capsys, "servo", "--robot", "ur5e", "--out", new, *SHORT)
+    assert not (tmp_path / "new").exists()
+    old = tmp_path / "old"
+    old.mkdir()
+    (old / "keep.txt").write_text("mine")
+    refusal(capsys, "servo", "--robot", "ur5e", "--out", old, *SHORT)
+    assert sorted(p.name for p in old.iterdir()) == ["keep.txt"]

@@ -8,6 +8,7 @@ from typing import Any
 
 from .. import __version__
 from ..config import available
+from ..sim.records import RECORD_BUDGET, max_duration, size_text
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
 
@@ -32,6 +33,13 @@ def robot_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--lock", help="joints to lock: J1,J2 or J1=POS,J2=POS (rad or m)")
 
 
+def duration_help(default: str) -> str:
+    """The help of a ``--duration`` option: simulated seconds, and the record budget that bounds them."""
+    return (f"simulated seconds ({default}); at most what a run's per-tick records fit in {size_text(RECORD_BUDGET)}: "
+            f"about {max_duration(0.002, 6) / 60:.0f} min at a 500 Hz controller with 6 joints (a longer one is "
+            "refused with the limit for its robot)")
+
+
 def run_args(p: argparse.ArgumentParser) -> None:
     """What one run servoes and how: camera, task, scene, initial error, planner, detector, time, overrides."""
     p.add_argument("--camera", default="d435", help=f"camera name ({', '.join(available('cameras'))}) or YAML file")
@@ -41,7 +49,7 @@ def run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--index", type=int, default=0, help="run of the initial-error set, 0-10")
     p.add_argument("--planner", default=None, help="joint | joint-position | cartesian | ibvs (default: joint)")
     p.add_argument("--detector", default=None, help="oracle (default) | classical | cnn")
-    p.add_argument("--duration", type=float, default=None, help="seconds (default 20)")
+    p.add_argument("--duration", type=float, default=None, help=duration_help("default 20"))
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any resolved configuration value by its dotted run.json key")
@@ -69,7 +77,7 @@ def speed_args(bsub: Any) -> None:
     q.add_argument("--planners", default="joint,cartesian,ibvs,joint-position",
                    help="comma-separated (default joint,cartesian,ibvs,joint-position)")
     q.add_argument("--indices", default=None, help="runs of each initial set, small and large (default 2,7)")
-    q.add_argument("--duration", type=float, default=8.0, help="seconds per run (default 8)")
+    q.add_argument("--duration", type=float, default=8.0, help=duration_help("per run, default 8"))
     q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
     q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -159,7 +167,7 @@ def build_parser() -> argparse.ArgumentParser:
     for q in (bp, bt):
         q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
         q.add_argument("--indices", default=None, help="runs of each set, e.g. 0,4,8 (default all 11)")
-        q.add_argument("--duration", type=float, default=None, help="seconds per run (default 20, the paper's)")
+        q.add_argument("--duration", type=float, default=None, help=duration_help("per run, default 20, the paper's"))
         q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
         q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a value of every run (after the configuration's own)")

@@ -22,6 +22,7 @@ from ..robot import RobotModel
 from ..servo.vicinity import LoopDelay, auto_vicinity_px, auto_vicinity_rad
 from .clutter import layout
 from .loop import World
+from .records import check_duration
 from .render import Appearance, Renderer, target_sprite
 from .scene import Scene
 from .spec import RunSpec
@@ -67,9 +68,11 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     needs none, for a video).
 
     Raises:
-        ConfigError: a value that only the built parts can judge (the object outside the image).
+        ConfigError: a value that only the built parts can judge (a duration whose records do not
+            fit for this robot, the object outside the image).
     """
     robot = robot or RobotModel.from_config(spec.robot.config)
+    check_duration(spec.sim.duration, spec.sim.T_R, robot.nv)
     camera, task, ini = spec.camera, spec.task, spec.initial
     target_px = spec.target_px
     home = robot.camera_pose(robot.home_q)

@@ -10,24 +10,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
 from .build import Built
 from .loop import LoopResult
 from .spec import config_digest, json_default
-
-
-def check_writable(out: Path) -> None:
-    """Refuse a folder that cannot be written, before the run.
-
-    Raises:
-        ConfigError: it cannot be created or written.
-    """
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        (out / ".write-test").touch()
-        (out / ".write-test").unlink()
-    except OSError as exc:
-        raise ConfigError(f"--out {out}: cannot write there ({exc.strerror or exc})") from None
 
 
 def write_outputs(out: Path, built: Built, res: LoopResult, summary: dict[str, Any]) -> None:

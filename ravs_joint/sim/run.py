@@ -8,14 +8,17 @@ module: :mod:`.resolve` (arguments to the resolved configuration), :mod:`.spec` 
 
 from __future__ import annotations
 
+from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, Mapping
+
+from ..outdir import output_folder
 
 from ..robot import RobotModel
 from .build import Built, build
 from .loop import LoopResult, simulate
 from .metrics import summarize
-from .outputs import check_writable, write_outputs
+from .outputs import write_outputs
 from .resolve import resolve_config, resolve_robot
 from .spec import RunSpec
 from .video import ServoVideo
@@ -37,10 +40,17 @@ def simulate_built(built: Built, frame_sink=None) -> LoopResult:
 def run_servo(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotModel | None = None,
               video: Path | None = None) -> tuple[dict[str, Any], LoopResult]:
     """Build, simulate and summarize one run; write its files if ``out`` is given, and with
-    ``video`` an MP4 of the camera view (rendered even for the oracle detector)."""
+    ``video`` an MP4 of the camera view (rendered even for the oracle detector).
+
+    ``out`` is created once the configuration is checked and the parts built, and removed again
+    if this call created it and the run is then refused (:mod:`ravs_joint.outdir`)."""
     built = build_run(cfg, robot, render=video is not None)
-    if out is not None:  # a folder that cannot be written is bad input, found before the run
-        check_writable(Path(out))
+    with nullcontext() if out is None else output_folder(out):   # an unwritable folder is refused before the run
+        return _simulate_and_write(built, None if out is None else Path(out), video)
+
+
+def _simulate_and_write(built: Built, out: Path | None, video: Path | None) -> tuple[dict[str, Any], LoopResult]:
+    """Simulate the built run (and its video), summarize it and write its files to ``out``."""
     writer = None
     if video is not None:
         spec = built.spec
@@ -52,5 +62,5 @@ def run_servo(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotModel
             writer.close()
     summary = summarize(built, res)
     if out is not None:
-        write_outputs(Path(out), built, res, summary)
+        write_outputs(out, built, res, summary)
     return summary, res
