@@ -208,12 +208,15 @@ def number(value: Any, where: str) -> float:
     return v
 
 
-def integer(value: Any, where: str, minimum: int | None = None) -> int:
-    """``value`` as an int (not a bool, not a float with a fraction), at least ``minimum``."""
+def integer(value: Any, where: str, minimum: int | None = None, maximum: int | None = None, why: str = "") -> int:
+    """``value`` as an int (not a bool, not a float with a fraction), at least ``minimum`` and at
+    most ``maximum``; ``why`` follows the upper bound in the message (its unit and reason)."""
     if isinstance(value, bool) or not isinstance(value, int):
         raise ConfigError(f"{where}: expected an integer, got {value!r}")
     if minimum is not None and value < minimum:
         raise ConfigError(f"{where}: must be >= {minimum}, got {value}")
+    if maximum is not None and value > maximum:
+        raise ConfigError(f"{where}: must be at most {maximum}{' ' + why if why else ''}, got {value}")
     return value
 
 
@@ -247,6 +250,14 @@ def at_least(minimum: int) -> Check:
     """A check: an integer (not a bool) of at least ``minimum``."""
     def check(value: Any, where: str) -> int:
         return integer(value, where, minimum=minimum)
+    return check
+
+
+def between(minimum: int, maximum: int, why: str = "") -> Check:
+    """A check: an integer (not a bool) from ``minimum`` to ``maximum``; ``why`` is said after the
+    upper bound when a value is above it."""
+    def check(value: Any, where: str) -> int:
+        return integer(value, where, minimum=minimum, maximum=maximum, why=why)
     return check
 
 

@@ -229,3 +229,15 @@ def test_a_refusal_during_a_run_removes_only_the_folder_the_run_created(tmp_path
     (old / "keep.txt").write_text("mine")
     refusal(capsys, "servo", "--robot", "ur5e", "--out", old, *SHORT)
     assert sorted(p.name for p in old.iterdir()) == ["keep.txt"]
+
+
+# --- 9: the moving average's size --------------------------------------------------------------
+
+def test_a_moving_average_beyond_its_bound_is_refused_with_value_and_bound(tmp_path, capsys):
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--set", "servo.N=100000000", "--out", tmp_path / "out", *SHORT)
+    assert "servo.N" in line and "got 100000000" in line and "at most 1000" in line, line
+
+
+def test_the_largest_moving_average_is_accepted():
+    from ravs_joint.planning import ServoParams
+    assert ServoParams.from_config({"N": 1000}).N == 1000 and ServoParams.from_config({}).N == 5

@@ -13,13 +13,19 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from ..config import Params, at_least, non_negative, param, positive
+from ..config import Params, between, non_negative, param, positive
 from ..servo import MovingAverage, ServoError, normalize_direction, normalize_orientation
 
 
 def positive_or_auto(value: Any, where: str) -> float | str:
     """A positive number, or the word ``auto``."""
     return "auto" if value == "auto" else positive(value, where)
+
+
+#: The largest moving-average size N (frames). The average starts from zeros, so N frames pass
+#: before a detection counts in full (1000: 17 s at 60 fps, 1 s at the fastest camera, 1000 Hz);
+#: a larger N leaves the arm all but still for a whole run and costs memory and time per frame.
+MAX_N = 1000
 
 
 @dataclass(frozen=True)
@@ -33,7 +39,7 @@ class ServoParams(Params):
         U_phi: vicinity of the orientation (rad), eq. (3); ``"auto"`` likewise.
         aligned_tol_px: ``‖r‖`` at or below which the direction counts as aligned (px).
         aligned_tol_rad: ``|e_φ|`` at or below which the orientation counts as aligned (rad).
-        N: moving-average size, eq. (4)–(5).
+        N: moving-average size, eq. (4)–(5): 1 to :data:`MAX_N` frames.
         rest_px: the rest band (px) of the direction: once the *filtered* direction and
             orientation are within their bands the servo rests (zero direction); it leaves the
             rest when the mean of the raw errors seen while resting (the last :data:`REST_WINDOW`
@@ -49,7 +55,7 @@ class ServoParams(Params):
     U_phi: float | str = param(0.1745, positive_or_auto)
     aligned_tol_px: float = param(0.0, non_negative)
     aligned_tol_rad: float = param(0.0, non_negative)
-    N: int = param(5, at_least(1))
+    N: int = param(5, between(1, MAX_N, "frames (the average starts from zeros: a larger N holds the arm still)"))
     rest_px: float = param(0.0, non_negative)
     rest_rad: float = param(0.0, non_negative)
 
