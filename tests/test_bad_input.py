@@ -241,3 +241,25 @@ def test_a_moving_average_beyond_its_bound_is_refused_with_value_and_bound(tmp_p
 def test_the_largest_moving_average_is_accepted():
     from ravs_joint.planning import ServoParams
     assert ServoParams.from_config({"N": 1000}).N == 1000 and ServoParams.from_config({}).N == 5
+
+
+# --- 10: a file that is not detector weights -------------------------------------------------
+
+def _not_weights(path: Path, kind: str) -> Path:
+    if kind == "random bytes":
+        path.write_bytes(random.Random(3).randbytes(2000))
+    else:   # a zip archive, as a .pt file is, holding something else
+        import zipfile
+        with zipfile.ZipFile(path, "w") as z:
+            z.writestr("a.txt", "hello")
+    return path
+
+
+@pytest.mark.parametrize("kind", ["random bytes", "zip archive"])
+def test_a_file_that_is_not_weights_is_called_so_without_torch_text(tmp_path, capsys, kind):
+    path = _not_weights(tmp_path / "garbage.bin", kind)
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--detector", "cnn", "--set", f"detector.weights={path}",
+                   "--out", tmp_path / "out", *SHORT)
+    assert str(path) in line and "is not a ravs-joint weights file" in line and "ravs-joint train" in line, line
+    for torch_text in ("Unpickling", "weights_only", "PyTorch 2.6", "inline_container", "enforce fail", "Error:"):
+        assert torch_text not in line, line

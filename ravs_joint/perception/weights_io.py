@@ -16,6 +16,13 @@ from ..errors import ConfigError
 from .nets import LocatorNet, RefinerNet
 
 FORMAT = "ravs-joint-obb/1"
+ZIP_MAGIC = b"PK\x03\x04"   # how a file torch.save writes (a zip archive) begins
+
+
+def _not_weights(path: str | Path, why: str) -> ConfigError:
+    """The refusal of a file that is not ravs-joint weights: ``why``, then what is expected."""
+    return ConfigError(f"detector weights {path} is not a ravs-joint weights file: {why}; give a .pt file written by "
+                       "'ravs-joint train'")
 
 
 def save_weights(path: str | Path, locator: LocatorNet, refiner: RefinerNet, meta: dict[str, Any]) -> None:
@@ -28,18 +35,26 @@ def load_weights(path: str | Path) -> tuple[LocatorNet, RefinerNet, dict[str, An
     """Read a weights file written by :func:`save_weights`.
 
     Raises:
-        ConfigError: missing, unreadable or not a ravs-joint detector file.
+        ConfigError: missing, unreadable or not a ravs-joint detector file (one line saying what
+            was expected, without PyTorch's own text).
     """
     p = Path(path)
     refuse_folder(p, "detector weights", (".pt",))
     if not p.is_file():
         raise ConfigError(f"detector weights {path}: no such file")
     try:
+        with p.open("rb") as fh:
+            head = fh.read(len(ZIP_MAGIC))
+    except OSError as exc:
+        raise ConfigError(f"detector weights {path} cannot be read: {exc.strerror or exc}") from None
+    if head != ZIP_MAGIC:
+        raise _not_weights(path, "it is not a PyTorch archive (a .pt file is a zip archive)")
+    try:
         blob = torch.load(str(p), map_location="cpu", weights_only=True)
-    except Exception as exc:  # noqa: BLE001 - any unreadable file is the user's input problem
-        raise ConfigError(f"detector weights {path}: cannot read ({type(exc).__name__}: {str(exc).splitlines()[0][:120]})") from None
+    except Exception:  # noqa: BLE001 - any unloadable archive is the user's input problem
+        raise _not_weights(path, "it is a zip archive but not one of tensors PyTorch can load") from None
     if not isinstance(blob, dict) or blob.get("format") != FORMAT:
-        raise ConfigError(f"detector weights {path}: not a ravs-joint OBB detector file (format {FORMAT})")
+        raise _not_weights(path, f"it is a PyTorch file without the format tag {FORMAT}")
     loc, ref = LocatorNet(), RefinerNet()
     try:
         loc.load_state_dict({k: v.float() for k, v in blob["locator"].items()})
