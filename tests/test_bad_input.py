@@ -263,3 +263,25 @@ def test_a_file_that_is_not_weights_is_called_so_without_torch_text(tmp_path, ca
     assert str(path) in line and "is not a ravs-joint weights file" in line and "ravs-joint train" in line, line
     for torch_text in ("Unpickling", "weights_only", "PyTorch 2.6", "inline_container", "enforce fail", "Error:"):
         assert torch_text not in line, line
+
+
+# --- 11: a file that is not a video ----------------------------------------------------------
+
+def test_a_file_that_is_not_a_video_gets_only_the_projects_line(tmp_path, capfd):
+    video = tmp_path / "notavideo.mp4"
+    video.write_text("this is not a video\n" * 10)
+    line = refusal(capfd, "detect", "--video", video, "--model", "classical", "--task", "dsub", "--out", tmp_path / "out")
+    assert str(video) in line and "cannot open it as a video" in line and "moov" not in line, line
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_replay_of_a_file_that_is_not_a_video_prints_nothing(tmp_path, capfd):
+    from ravs_joint.camera import Camera
+    from ravs_joint.errors import ConfigError
+    from ravs_joint.sources.replay import ReplayFrames
+    video = tmp_path / "notavideo.mp4"
+    video.write_text("this is not a video\n" * 10)
+    camera = Camera.from_config(yaml.safe_load((CONFIG_DIR / "cameras" / "d435.yaml").read_text()), "camera")
+    with pytest.raises(ConfigError, match="cannot open it as a video"):
+        ReplayFrames(video, camera)
+    assert capfd.readouterr().err == ""

@@ -27,6 +27,7 @@ from ..perception.dataset import Dataset, open_dataset
 from ..perception.draw import draw_obb
 from ..perception.metrics import Evaluation
 from ..progress import progress_bar
+from ..sources.capture import open_video
 
 
 def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], seed: int = 0, initial: str = "any",
@@ -157,10 +158,11 @@ def _media_frames(video: str | None, images: str | None, fps: float) -> tuple[It
     if video is not None:
         if not Path(video).is_file():
             raise ConfigError(f"--video {video}: no such file")
-        cap = cv2.VideoCapture(str(video))
+        cap = open_video(video)
         if not cap.isOpened():
             cap.release()
-            raise ConfigError(f"--video {video}: OpenCV cannot open it")
+            raise ConfigError(f"--video {video}: OpenCV cannot open it as a video: give a file FFmpeg reads "
+                              "(.mp4, .avi, .mkv...)")
 
         def gen() -> Iterator[np.ndarray]:
             while True:

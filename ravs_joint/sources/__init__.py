@@ -1,4 +1,5 @@
-"""Frame sources outside the simulator: recorded footage (:mod:`.replay`)."""
+"""Frame sources outside the simulator: recorded footage (:mod:`.replay`); a video opened without FFmpeg's
+log lines on stderr (:mod:`.capture`)."""
 
 from .replay import FrameRecorder, ReplayFrames, timestamps_path
 

@@ -25,6 +25,7 @@ from ..camera import Camera
 from ..core.protocols import Frame
 from ..errors import ConfigError
 from ..perception.obb import OBB
+from .capture import open_video
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
@@ -73,7 +74,7 @@ class ReplayFrames:
                 raise ConfigError(f"replay {self.path}: no images in the folder ({', '.join(IMAGE_SUFFIXES)})")
             count, rate = len(self._files), None
         elif self.path.is_file():
-            self._cap = cv2.VideoCapture(str(self.path))
+            self._cap = open_video(self.path)
             if not self._cap.isOpened():
                 raise ConfigError(f"replay {self.path}: OpenCV cannot open it as a video")
             count = int(self._cap.get(cv2.CAP_PROP_FRAME_COUNT)) or None
