@@ -285,3 +285,43 @@ def test_a_replay_of_a_file_that_is_not_a_video_prints_nothing(tmp_path, capfd):
     with pytest.raises(ConfigError, match="cannot open it as a video"):
         ReplayFrames(video, camera)
     assert capfd.readouterr().err == ""
+
+
+# --- 12: image folders with unreadable images ------------------------------------------------
+
+def _images(folder: Path, good: int, bad: int) -> list[Path]:
+    """``good`` readable noise images then ``bad`` files of random bytes named .png, in name order."""
+    import cv2
+    import numpy as np
+    folder.mkdir()
+    rng, paths = np.random.default_rng(12), []
+    for i in range(good + bad):
+        p = folder / f"{i:03d}.png"
+        if i < good:
+            cv2.imwrite(str(p), rng.integers(0, 256, (48, 64, 3), dtype=np.uint8))
+        else:
+            p.write_bytes(random.Random(i).randbytes(500))
+        paths.append(p)
+    return paths
+
+
+def _detect(folder: Path, out: Path, *extra: str) -> list[str]:
+    return ["detect", "--images", str(folder), "--model", "classical", "--task", "dsub", "--out", str(out), *extra]
+
+
+def test_a_folder_of_unreadable_images_is_refused_and_leaves_no_output(tmp_path, capsys):
+    paths, out = _images(tmp_path / "imgs", good=0, bad=3), tmp_path / "out"
+    line = refusal(capsys, *_detect(tmp_path / "imgs", out))
+    assert "--images" in line and "3 images" in line and str(paths[0]) in line and "cannot read" in line, line
+    assert not out.exists()
+
+
+def test_unreadable_images_among_readable_ones_are_skipped_and_counted(tmp_path, capsys):
+    paths = _images(tmp_path / "imgs", good=3, bad=0)
+    paths[1].write_bytes(random.Random(1).randbytes(500))
+    out = tmp_path / "out"
+    assert main(_detect(tmp_path / "imgs", out, "--quiet")) == 0
+    lines = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "skipped 1 of 3 images" in lines[0] and str(paths[1]) in lines[0], lines
+    rows = (out / "detections.csv").read_text().splitlines()[1:]
+    assert [r.split(",")[0] for r in rows] == ["0", "2"], "frames are numbered by their file's place in the folder"

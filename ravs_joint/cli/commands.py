@@ -159,6 +159,10 @@ def cmd_eval(a: argparse.Namespace) -> int:
 def cmd_detect(a: argparse.Namespace) -> int:
     from ..experiments.detection import detect_media
     s = detect_media(a.model, a.out, video=a.video, images=a.images, task=a.task, fps=a.fps, quiet=a.quiet)
+    if s["skipped"]:
+        sys.stderr.write(f"ravs-joint detect: warning: skipped {s['skipped']} of {s['skipped'] + s['frames']} images "
+                         f"that OpenCV cannot read (the first: {s['first_skipped']}); detections.csv has no row for "
+                         "them\n")
     print(f"{s['frames']} frames, {s['detected']} with a detection, median {s['median_ms']:.2f} ms; "
           f"wrote {s['csv']} and {s['video']}")
     return EXIT_OK

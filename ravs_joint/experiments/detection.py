@@ -11,23 +11,29 @@
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Callable, Iterator
+from typing import Any, Callable, Iterable, Iterator
 
 import cv2
 import numpy as np
 
 from ..errors import ConfigError, ImageError
+from ..outdir import output_folder
 from ..perception import load_detector, shipped_weights
 from ..perception.dataset import Dataset, open_dataset
 from ..perception.draw import draw_obb
 from ..perception.metrics import Evaluation
 from ..progress import progress_bar
 from ..sources.capture import open_video
+
+#: The image files ``detect --images`` reads from a folder.
+IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
 
 
 def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], seed: int = 0, initial: str = "any",
@@ -148,9 +154,25 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16,
     return figures
 
 
-def _media_frames(video: str | None, images: str | None, fps: float) -> tuple[Iterator[np.ndarray | None], float, Callable[[], None]]:
-    """The frames of a video file or an image folder (None for an unreadable one), their rate
-    (the video's own, else ``fps``) and what releases the source.
+@dataclass
+class _Media:
+    """The frames of a video file or an image folder.
+
+    Attributes:
+        frames: the images in order (None for an image file OpenCV cannot read).
+        fps: their rate (Hz): the video's own, else the one given.
+        release: what releases the source.
+        files: the image files, in name order (None for a video).
+    """
+
+    frames: Iterator[np.ndarray | None]
+    fps: float
+    release: Callable[[], None]
+    files: list[Path] | None = None
+
+
+def _media_frames(video: str | None, images: str | None, fps: float) -> _Media:
+    """The frames of a video file or an image folder.
 
     Raises:
         ConfigError: no such video, one OpenCV cannot open, or no images in the folder.
@@ -170,12 +192,30 @@ def _media_frames(video: str | None, images: str | None, fps: float) -> tuple[It
                 if not ok:
                     break
                 yield frame
-        return gen(), cap.get(cv2.CAP_PROP_FPS) or fps, cap.release
+        return _Media(gen(), cap.get(cv2.CAP_PROP_FPS) or fps, cap.release)
     folder = Path(images or "")
-    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".png", ".jpg", ".jpeg", ".bmp")) if folder.is_dir() else []
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES) if folder.is_dir() else []
     if not files:
         raise ConfigError(f"--images {images}: no images there")
-    return (cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files), fps, lambda: None
+    return _Media((cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files), fps, lambda: None, files)
+
+
+def _readable(frames: Iterator[np.ndarray | None], skipped: list[int]) -> Iterator[tuple[int, np.ndarray]]:
+    """The frames that could be read, each with its place in the source; the places of the
+    others are appended to ``skipped``."""
+    for i, frame in enumerate(frames):
+        if frame is None:
+            skipped.append(i)
+        else:
+            yield i, frame
+
+
+def _nothing_read(video: str | None, images: str | None, media: _Media) -> ConfigError:
+    """The refusal of a source of which not one frame could be read."""
+    if media.files is None:
+        return ConfigError(f"--video {video}: OpenCV opened it but could not read a single frame")
+    return ConfigError(f"--images {images}: OpenCV cannot read any of its {len(media.files)} images (the first: "
+                       f"{media.files[0]}): give image files ({', '.join(IMAGE_SUFFIXES)}) that are not damaged")
 
 
 def _csv_row(n: int, fps: float, obb) -> list[Any]:
@@ -189,31 +229,59 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
                  fps: float = 30.0, quiet: bool = False) -> dict[str, Any]:
     """Run a detector over a video file or an image folder (tracking across frames); writes
     ``out/detections.csv`` (frame, t_s, cx, cy, w, h, angle_deg, score; empty fields when none)
-    and ``out/annotated.mp4``. Returns counts and the median detector time. The video capture
-    and writer are released on every path, an error of the detector's included."""
+    and ``out/annotated.mp4``. Returns counts and the median detector time.
+
+    A frame is numbered by its place in the video or the folder (name order): an image file
+    OpenCV cannot read is skipped (no row), counted under ``skipped``, its path the
+    ``first_skipped``. Nothing is written unless a frame is read, and ``out`` is removed again if
+    this call made it and is then refused. The video capture and writer are released on every
+    path, an error of the detector's included.
+
+    Raises:
+        ConfigError: the model or the source is bad, not one frame can be read, or the detector
+            refuses a frame.
+    """
     if (video is None) == (images is None):
         raise ConfigError("detect: give exactly one of --video FILE or --images DIR")
     det = make_detector(model, task, track=True)
-    frames, fps, release = _media_frames(video, images, fps)
-    od = Path(out)
+    media = _media_frames(video, images, fps)
+    skipped: list[int] = []
+    try:
+        frames = _readable(media.frames, skipped)
+        first = next(frames, None)
+        if first is None:
+            raise _nothing_read(video, images, media)
+        with output_folder(out) as od:
+            n, found, secs = _detect_frames(det, itertools.chain([first], frames), od, media.fps, quiet)
+            summary = {"frames": n, "detected": found, "median_ms": float(np.median(secs) * 1e3),
+                       "skipped": len(skipped),
+                       "first_skipped": str(media.files[skipped[0]]) if skipped and media.files else None,
+                       "csv": str(od / "detections.csv"), "video": str(od / "annotated.mp4")}
+            (od / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
+    finally:
+        media.release()
+    return summary
+
+
+def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps: float,
+                   quiet: bool) -> tuple[int, int, list[float]]:
+    """Detect every ``(place, frame)`` into ``od/detections.csv`` and ``od/annotated.mp4`` (at
+    ``fps`` Hz); returns the frames, the detections and each detection's wall time (s)."""
     writer = None
     n = found = 0
-    secs = []
+    secs: list[float] = []
     try:
-        od.mkdir(parents=True, exist_ok=True)
         with open(od / "detections.csv", "w", newline="") as fh:
             wr = csv.writer(fh)
             wr.writerow(["frame", "t_s", "cx", "cy", "w", "h", "angle_deg", "score"])
-            for frame in frames:
-                if frame is None:
-                    raise ConfigError(f"frame {n}: cannot read the image")
+            for i, frame in frames:
                 t0 = time.perf_counter()
                 try:
                     obb = det.detect(frame)
                 except ImageError as exc:
-                    raise ConfigError(f"frame {n}: {exc}") from None
+                    raise ConfigError(f"frame {i}: {exc}") from None
                 secs.append(time.perf_counter() - t0)
-                wr.writerow(_csv_row(n, fps, obb))
+                wr.writerow(_csv_row(i, fps, obb))
                 found += obb is not None
                 if writer is None:
                     writer = cv2.VideoWriter(str(od / "annotated.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
@@ -223,12 +291,8 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
                 if not quiet and n % 25 == 0:
                     sys.stderr.write(f"\rframes {n}, detected {found}")
     finally:
-        release()
         if writer is not None:
             writer.release()
     if not quiet:
         sys.stderr.write("\n")
-    summary = {"frames": n, "detected": found, "median_ms": float(np.median(secs) * 1e3) if secs else None,
-               "csv": str(od / "detections.csv"), "video": str(od / "annotated.mp4")}
-    (od / "summary.json").write_text(json.dumps(summary, indent=2) + "\n")
-    return summary
+    return n, found, secs
