@@ -3,6 +3,7 @@ field or argument and what would fix it, never a traceback."""
 
 from __future__ import annotations
 
+import io
 import random
 from pathlib import Path
 
@@ -11,6 +12,7 @@ import yaml
 
 from ravs_joint.cli import main
 from ravs_joint.config import CONFIG_DIR
+from ravs_joint.progress import progress_bar
 from ravs_joint.sim.resolve import resolve_config
 
 from conftest import arm7_args
@@ -325,3 +327,45 @@ def test_unreadable_images_among_readable_ones_are_skipped_and_counted(tmp_path,
     assert len(lines) == 1 and "skipped 1 of 3 images" in lines[0] and str(paths[1]) in lines[0], lines
     rows = (out / "detections.csv").read_text().splitlines()[1:]
     assert [r.split(",")[0] for r in rows] == ["0", "2"], "frames are numbered by their file's place in the folder"
+
+
+# --- 13: progress in a log that is not a terminal ----------------------------------------------
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_progress_in_a_log_is_plain_lines_at_every_tenth():
+    stream = io.StringIO()
+    bar = progress_bar("epoch", stream=stream)
+    for k in range(1, 101):
+        bar(k, 100, {"loss": 1.0 / k})
+    text = stream.getvalue()
+    assert "\r" not in text, text
+    lines = text.splitlines()
+    assert len(lines) == 10 and lines[0].startswith("epoch 10/100") and lines[-1].startswith("epoch 100/100"), lines
+
+
+def test_progress_in_a_log_is_a_line_every_ten_seconds_at_most():
+    clock = iter(float(s) for s in range(1000))
+    stream = io.StringIO()
+    bar = progress_bar("image", stream=stream, clock=lambda: next(clock))
+    for k in range(1, 36):   # a second each, far from a tenth of the total
+        bar(k, 10_000)
+    assert len(stream.getvalue().splitlines()) == 3, stream.getvalue()
+
+
+def test_progress_on_a_terminal_redraws_one_line():
+    stream = _Terminal()
+    bar = progress_bar("epoch", stream=stream)
+    for k in range(1, 6):
+        bar(k, 5)
+    assert stream.getvalue().count("\r") == 5 and stream.getvalue().count("\n") == 1
+
+
+def test_detect_progress_in_a_log_has_no_carriage_returns(tmp_path, capsys):
+    _images(tmp_path / "imgs", good=30, bad=0)
+    assert main(_detect(tmp_path / "imgs", tmp_path / "out")) == 0
+    err = capsys.readouterr().err
+    assert "\r" not in err and "frame 30/30" in err, err

@@ -14,7 +14,6 @@ import csv
 import itertools
 import json
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -29,7 +28,7 @@ from ..perception import load_detector, shipped_weights
 from ..perception.dataset import Dataset, open_dataset
 from ..perception.draw import draw_obb
 from ..perception.metrics import Evaluation
-from ..progress import progress_bar
+from ..progress import Progress, progress_bar
 from ..sources.capture import open_video
 
 #: The image files ``detect --images`` reads from a folder.
@@ -163,12 +162,14 @@ class _Media:
         fps: their rate (Hz): the video's own, else the one given.
         release: what releases the source.
         files: the image files, in name order (None for a video).
+        count: how many frames there are (a video's own estimate; None if it gives none).
     """
 
     frames: Iterator[np.ndarray | None]
     fps: float
     release: Callable[[], None]
     files: list[Path] | None = None
+    count: int | None = None
 
 
 def _media_frames(video: str | None, images: str | None, fps: float) -> _Media:
@@ -192,12 +193,13 @@ def _media_frames(video: str | None, images: str | None, fps: float) -> _Media:
                 if not ok:
                     break
                 yield frame
-        return _Media(gen(), cap.get(cv2.CAP_PROP_FPS) or fps, cap.release)
+        count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) or None
+        return _Media(gen(), cap.get(cv2.CAP_PROP_FPS) or fps, cap.release, None, count)
     folder = Path(images or "")
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES) if folder.is_dir() else []
     if not files:
         raise ConfigError(f"--images {images}: no images there")
-    return _Media((cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files), fps, lambda: None, files)
+    return _Media((cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files), fps, lambda: None, files, len(files))
 
 
 def _readable(frames: Iterator[np.ndarray | None], skipped: list[int]) -> Iterator[tuple[int, np.ndarray]]:
@@ -252,7 +254,8 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
         if first is None:
             raise _nothing_read(video, images, media)
         with output_folder(out) as od:
-            n, found, secs = _detect_frames(det, itertools.chain([first], frames), od, media.fps, quiet)
+            bar = None if quiet else progress_bar("frame")
+            n, found, secs = _detect_frames(det, itertools.chain([first], frames), od, media.fps, bar, media.count)
             summary = {"frames": n, "detected": found, "median_ms": float(np.median(secs) * 1e3),
                        "skipped": len(skipped),
                        "first_skipped": str(media.files[skipped[0]]) if skipped and media.files else None,
@@ -263,10 +266,11 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
     return summary
 
 
-def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps: float,
-                   quiet: bool) -> tuple[int, int, list[float]]:
+def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps: float, bar: Progress | None,
+                   count: int | None) -> tuple[int, int, list[float]]:
     """Detect every ``(place, frame)`` into ``od/detections.csv`` and ``od/annotated.mp4`` (at
-    ``fps`` Hz); returns the frames, the detections and each detection's wall time (s)."""
+    ``fps`` Hz), showing the progress on ``bar`` against ``count`` frames; returns the frames,
+    the detections and each detection's wall time (s)."""
     writer = None
     n = found = 0
     secs: list[float] = []
@@ -288,11 +292,11 @@ def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps:
                                              (frame.shape[1], frame.shape[0]))
                 writer.write(draw_obb(frame.copy(), obb))
                 n += 1
-                if not quiet and n % 25 == 0:
-                    sys.stderr.write(f"\rframes {n}, detected {found}")
+                if bar is not None:
+                    bar(i + 1, count, {"detected": found})
     finally:
         if writer is not None:
             writer.release()
-    if not quiet:
-        sys.stderr.write("\n")
+        if bar is not None:
+            bar.close()
     return n, found, secs
