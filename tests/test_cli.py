@@ -169,3 +169,18 @@ def test_servo_video_draws_every_camera_frame(tmp_path):
     ys, xs = np.nonzero(green)
     obb = np.load(out / "trajectory.npz")["det_obb"][0]
     assert abs(np.median(xs) - obb[0]) < 0.6 * obb[2] and abs(np.median(ys) - obb[1]) < 0.6 * obb[2]
+
+
+def test_a_run_that_does_not_converge_says_why(tmp_path, capsys):
+    """The summary line names the dominant status of a run that did not converge, not only run.json."""
+    from ravs_joint.planning.status import why_not_converged
+    events = [{"t": 0.1, "status": "JOINT_LIMIT", "event": "start", "detail": "braking before a position limit"},
+              {"t": 0.1, "status": "FALLBACK_RUCKIG", "event": "segment", "detail": "quintic breaks a joint limit"}]
+    line = why_not_converged({"JOINT_LIMIT": 60, "FALLBACK_RUCKIG": 3, "SINGULARITY": 2, "AT_REST": 1}, events)
+    assert line == "JOINT_LIMIT x60 (braking before a position limit); also SINGULARITY"
+    assert why_not_converged({"FALLBACK_RUCKIG": 3}, events).startswith("no status stopped or slowed the arm")
+    # a fifth of a second cannot bring the large error in: the line says so
+    assert main(["servo", "--robot", "ur5e", "--initial", "large", "--index", "7", "--duration", "0.2",
+                 "--out", str(tmp_path / "short")]) == 0
+    out = capsys.readouterr().out
+    assert "converged False" in out and "  not converged: the run (0.2 s) is shorter than its time bound" in out, out

@@ -77,3 +77,21 @@ class EventLog:
             if s not in PER_SEGMENT:
                 self.events.append({"t": round(t, 6), "status": s.name, "event": "end", "detail": ""})
         self._active = now
+
+
+def why_not_converged(counts: dict[str, int], events: Iterable[dict], duration: float | None = None,
+                      t_bound: float | None = None) -> str:
+    """One line on why a run did not converge, from its status events (run.json's ``event_counts``
+    and ``events``): a run shorter than its time bound (s) says so; else the dominant code that
+    stops or slows the arm (:data:`DOMINANCE`, not the Ruckig fallback, the rest or alignment), how
+    often it was raised and the first detail it gave."""
+    if duration is not None and t_bound is not None and duration < t_bound:
+        return f"the run ({duration:g} s) is shorter than its time bound ({t_bound:.3f} s): give a longer --duration"
+    quiet = (Status.FALLBACK_RUCKIG, Status.AT_REST, Status.ALIGNED)
+    seen = [s for s in DOMINANCE if counts.get(s.name, 0) > 0 and s not in quiet]
+    if not seen:
+        return "no status stopped or slowed the arm: the error did not settle within 1 px and 1 deg by the end"
+    top = seen[0]
+    detail = next((e.get("detail", "") for e in events if e.get("status") == top.name and e.get("detail")), "")
+    more = f"; also {', '.join(s.name for s in seen[1:])}" if len(seen) > 1 else ""
+    return f"{top.name} x{counts[top.name]}" + (f" ({detail})" if detail else "") + more
