@@ -331,10 +331,6 @@ class LimitGuard:
             return (current.v_end, self._zeros, self._zeros) if past else current.motion(tau)
         return current.state(tau)[1:]
 
-    def is_steady(self, a0: np.ndarray, j0: np.ndarray) -> bool:
-        """True if ``(a0, j0)`` are :meth:`start_state`'s zeros of a segment past its end."""
-        return a0 is self._zeros and j0 is self._zeros
-
     def plan(self, angles: np.ndarray, current: Segment, tau: float, target: np.ndarray,
              start: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None, ruckig: bool = False) -> GuardResult:
         """Next segment from the state of ``current`` at local time ``tau`` toward ``target`` (n,) rad/s.

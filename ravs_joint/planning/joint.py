@@ -35,7 +35,7 @@ from .status import Status
 #: Share of the camera's speed limits the joint targets are held to: room for the blend between
 #: two targets and for J changing within a segment, so the commanded camera speed stays within them.
 SPEED_SHARE = 0.99
-#: Re-plans of a Ruckig fallback whose camera speed on the way is above the share (each with the target scaled).
+#: Re-plans of a segment whose camera speed on the way is above the share (with Ruckig, then the target scaled).
 CAMERA_TRIES = 4
 
 
@@ -75,7 +75,7 @@ class JointPlanner:
         w = np.asarray(diffik.weights, dtype=float)
         self._weights = None if (w == 1.0).all() else w      # unit weights change no number: skip them
         self._neutral = pin.neutral(robot.model)
-        self._q_shape, self._eye = (robot.nq,), np.eye(robot.nv)
+        self._q_shape = (robot.nq,)
         # revolute and prismatic joints at a zero neutral: pin.difference(neutral, q) is q - 0 = q exactly
         self._angles_are_q = robot.nq == robot.nv and not np.any(self._neutral)
         lim = robot.limits
@@ -176,7 +176,7 @@ class JointPlanner:
         self._now = inp.t
         tau = inp.t - self._t0
         start = self.guard.start_state(self._segment, tau)
-        moving = None if self.guard.is_steady(*start[1:]) or not (start[1].any() or start[2].any()) else start[1:]
+        moving = start[1:] if (start[1].any() or start[2].any()) else None     # an acceleration or jerk under way
         target, statuses, details = self.joint_targets(inp.q, inp.r_nf, inp.phi_nf, angles, moving)
         result = self.guard.plan(angles, self._segment, tau, target, start)
         if result.target is not None and (moving is not None or Status.FALLBACK_RUCKIG in result.statuses):
