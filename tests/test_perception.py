@@ -207,8 +207,8 @@ def test_the_deployed_refiner_is_the_trained_one():
 
 @pytest.mark.parametrize("task, camera", [("dsub", "d435"), ("horse", "aca2040")])
 def test_fast_settings_give_the_same_boxes(task, camera):
-    """bfloat16 coarse stages and the cold path's pixel tolerance against float32 with every pass."""
-    exact = load_detector("cnn", task=task, coarse="float32", tolerance=0.0)
+    """bfloat16 coarse stages and the pixel tolerances (cold and tracked) against float32 with every pass."""
+    exact = load_detector("cnn", task=task, coarse="float32", tolerance=0.0, track_tolerance=0.0)
     fast = load_detector("cnn", task=task, coarse="bfloat16", tolerance=0.5)
     for img, truth in views(task, camera, 4, "clutter"):
         for det in (exact, fast):
@@ -221,6 +221,32 @@ def test_fast_settings_give_the_same_boxes(task, camera):
         assert abs(np.rad2deg(np.arctan2(np.sin(2 * (a.angle - b.angle)), np.cos(2 * (a.angle - b.angle))) / 2)) < 0.3
     with pytest.raises(ConfigError, match="detector.cnn.coarse"):
         load_detector("cnn", task=task, coarse="float8")
+
+
+def test_a_tracked_target_at_rest_takes_one_refiner_pass_and_a_moved_one_more():
+    det = load_detector("cnn", task="dsub")
+    (img, truth), = views("dsub", "d435", 1, "clutter")
+    assert det.detect(img) is not None                       # cold: the locator, then the refiner
+    loc, coarse, final = det._nets()
+    passes = []
+    def counted(net):
+        def run(x):
+            passes.append(1)
+            return net(x)
+        return run
+    det._nets_cache = (loc, counted(coarse), counted(final))
+    still = det.detect(img)
+    assert len(passes) == 1 and np.hypot(still.cx - truth.cx, still.cy - truth.cy) < 0.02 * truth.w
+    passes.clear()
+    shifted = det.detect(np.roll(img, 6, axis=1))            # the target 6 px to the right
+    assert len(passes) == 2 and shifted.cx - still.cx == pytest.approx(6.0, abs=0.3)
+    det = load_detector("cnn", task="dsub", track_tolerance=0.0)     # every pass, always
+    det.detect(img)
+    loc, coarse, final = det._nets()
+    det._nets_cache = (loc, counted(coarse), counted(final))
+    passes.clear()
+    det.detect(img)
+    assert len(passes) == 2
 
 
 def test_load_detector_errors():

@@ -10,7 +10,8 @@ The refiner runs twice: from the locator's guess, then from its own. Both stages
 images only, so the detector is camera-agnostic.
 
 While the target is tracked, a frame starts from the previous detection and the locator runs only
-when the refiner loses it (``track``), which halves the latency.
+when the refiner loses it (``track``), which halves the latency; at rest one refiner pass is
+enough (``track_tolerance``), which halves it again.
 
 Precision: the coarse stages (the locator and every refiner pass but the last, which only place
 the next crop) run in bfloat16 where the CPU computes it natively (``coarse``), about 1.7x
@@ -64,7 +65,10 @@ class CnnParams(Params):
     the CPU has native bfloat16 (AVX512-BF16 or AMX), else float32; ``tolerance`` (px of the
     image) a cold detection stops refining once the next pass would move the centre less than
     this (0: always ``passes``): a small target is then done in one pass, a large one, whose
-    pixels demand more, in two."""
+    pixels demand more, in two; ``track_tolerance`` (px) the same for a tracked frame without
+    ``tta``: at rest the previous detection is within the detector's noise of the new one, so one
+    float32 pass leaves at most ``CONTRACTION`` times that step (0.05 px at the default: stop when
+    the first pass moved the centre less than 0.5 px); a moving target gets every pass."""
 
     SECTION = "detector.cnn"
 
@@ -76,6 +80,7 @@ class CnnParams(Params):
     tta: bool = param(False, boolean)
     coarse: str = param("auto", _coarse)
     tolerance: float = param(0.75, non_negative)
+    track_tolerance: float = param(0.05, non_negative)
 
     def __post_init__(self) -> None:
         _coarse(self.coarse, f"{self.SECTION}.coarse")
@@ -194,7 +199,8 @@ class CnnDetector(ImageDetector):
         P = self.params
         if P.track and self._prev is not None:
             prev = self._prev
-            obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h)
+            early = None if P.tta else (P.track_tolerance or None)   # tta's last pass is a pair: no early stop
+            obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
             if pres >= P.presence and self._inside(obb, img):
                 return obb
         cands = self.candidates(img)
