@@ -82,6 +82,34 @@ def test_a_window_renders_like_the_same_pixels_of_the_full_image():
     assert np.abs(crop.astype(int) - win.astype(int)).max() <= 2
 
 
+@pytest.mark.parametrize("noise", [2.0, 0.0])
+def test_a_still_camera_is_drawn_once_and_gives_the_same_images(noise):
+    """``keep_last``: the same image as drawing anew for every pose, twist and view in turn, and
+    never the kept array itself (writing into a frame leaves the next one alone)."""
+    sc, pose = scene_for("dsub")
+    look = Appearance(table="laminate", shadow=0.2, noise=noise)
+    kept, anew = (Renderer(sc, "dsub", look=look, texture_px=256, keep_last=k) for k in (True, False))
+    moved = pin.SE3(pose.rotation, pose.translation + np.array([1e-5, 0.0, 0.0]))
+    twist = np.array([0.05, 0.0, 0.0, 0.0, 0.0, 0.2])
+    view = np.array([[1.0, 0, -200], [0, 1.0, -120]])
+    calls = [(pose, None, None), (pose, None, None), (moved, None, None), (moved, twist, None), (moved, twist, None),
+             (pose, twist, None), (pose, None, view), (pose, None, None)]
+    drawn = 0
+    draw = kept._draw
+    def counting(*a, **k):
+        nonlocal drawn
+        drawn += 1
+        return draw(*a, **k)
+    kept._draw = counting
+    for k, (p, tw, v) in enumerate(calls):
+        size = None if v is None else (160, 100)
+        a = kept.render(D435, p, tw, rng=np.random.default_rng(k), view=v, size=size)
+        b = anew.render(D435, p, tw, rng=np.random.default_rng(k), view=v, size=size)
+        assert np.array_equal(a, b), k
+        a[:] = 0
+    assert drawn == len(calls) - 2            # the second of each repeated pair was kept
+
+
 def test_motion_blur_follows_the_image_velocity():
     # moving +x, a static point's image moves -u: blur spreads along u, not v
     d = blur_vector(D435, 0.25, np.array([320.0, 240.0]), np.array([0.05, 0, 0, 0, 0, 0]), 0.006)

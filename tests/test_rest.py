@@ -33,7 +33,7 @@ def test_joint_comes_to_rest_despite_noisy_detections():
     assert s["converged"] and s["event_counts"].get(Status.AT_REST.name, 0) > 100
     restarts = [e for e in s["events"] if e["status"] == Status.AT_REST.name and e["event"] == "end"]
     assert len(restarts) <= 3, restarts                           # a correction or two, not chatter
-    assert np.max(np.abs(res.qd_cmd[res.t > 6.0])) < 1e-8      # 0.3 px of noise per detection, and no motion but the hold's last nano-corrections
+    assert not res.qd_cmd[res.t > 6.0].any()      # 0.3 px of noise per detection, and the arm stopped: exactly zero
     off = resolve_config(robot="ur5e", planner="joint", initial="large", index=0, duration=8.0,
                          overrides=["servo.rest_px=0", "servo.rest_rad=0"])
     _, res_off = run_servo(off)

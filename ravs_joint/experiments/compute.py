@@ -16,9 +16,12 @@
   clutter frames of the dsub task at 640×480 (D435) and 2048×1536 (acA2040).
 * **Renderer** (ms): the median time to render a D435 frame of the dsub clutter scene with the
   camera moving (motion blur on), OpenCV on one thread.
-* **Real-time factor** of a whole run: simulated seconds / wall seconds of ``run_servo`` (build
-  included) for 20 s of UR5e + D435, dsub, joint planner, the oracle (``closed_loop_rtf_oracle``)
-  and ``cnn`` in clutter (``closed_loop_rtf``); torch and OpenCV on one thread, as ``bench`` runs.
+* **Real-time factor** of a whole run: simulated seconds / wall seconds of a servo run (build and
+  summary included) for 20 s of UR5e + D435, dsub, joint planner, the oracle
+  (``closed_loop_rtf_oracle``) and ``cnn`` in clutter (``closed_loop_rtf``); torch and OpenCV on
+  one thread, as ``bench`` runs. The arm rests for most of the run (it converges in about 1.5 s)
+  and the renderer draws a still camera's view once (:attr:`.Renderer.keep_last`): ``detail``
+  gives the cnn's figure with every frame drawn anew (``closed_loop_rtf_redrawn``) beside it.
 
 ``--quick`` measures the same keys with few samples and 2-s runs (a smoke test, not a figure).
 
@@ -40,7 +43,8 @@ import numpy as np
 from ..core import Frame
 from ..planning import ReplanInput, ReplanResult
 from ..sim.datasets import load_cameras, load_task, random_scene, random_view
-from ..sim.run import build_run, resolve_config, run_servo, simulate_built
+from ..sim.metrics import summarize
+from ..sim.run import build_run, resolve_config, simulate_built
 from .robots import urdf_robot_args
 
 #: The test robots given only by URDF files (``{stem}.urdf``, ``_limits.yaml``, ``.txt``).
@@ -215,13 +219,17 @@ def render_ms(camera: str, scene: str, samples: int, seed: int = 7) -> float:
 
 
 # ---------------------------------------------------------------------------- closed loop
-def real_time_factor(duration: float, detector: str, scene: str) -> float:
-    """Simulated seconds / wall seconds of ``run_servo`` (build included) of UR5e + D435, dsub,
-    the joint planner, the first large initial error."""
+def real_time_factor(duration: float, detector: str, scene: str, redraw: bool = False) -> float:
+    """Simulated seconds / wall seconds of a servo run (build and summary included) of UR5e + D435,
+    dsub, the joint planner, the first large initial error. ``redraw``: the renderer draws every
+    frame anew, also while the arm stands still (:attr:`.Renderer.keep_last` off)."""
     cfg = resolve_config(robot="ur5e", camera="d435", task=TASK, scene=scene, planner="joint", detector=detector,
                          initial="large", index=0, duration=duration)
     t0 = time.perf_counter()
-    run_servo(cfg)
+    built = build_run(cfg)
+    if redraw and built.world.renderer is not None:
+        built.world.renderer.keep_last = False
+    summarize(built, simulate_built(built))
     return duration / (time.perf_counter() - t0)
 
 
@@ -260,8 +268,9 @@ def measure(budget: Budget = FULL, log: Callable[[str], None] | None = None) -> 
     say("render " + "  ".join(f"{k} {v:.2f} ms" for k, v in renders.items()))
     out["closed_loop_rtf_oracle"] = real_time_factor(budget.rtf_s, "oracle", "normal")
     out["closed_loop_rtf"] = real_time_factor(budget.rtf_s, "cnn", "clutter")
+    detail["closed_loop_rtf_redrawn"] = real_time_factor(budget.rtf_s, "cnn", "clutter", redraw=True)
     say(f"real-time factor of a {budget.rtf_s:g}-s run: oracle {out['closed_loop_rtf_oracle']:.1f}, "
-        f"cnn in clutter {out['closed_loop_rtf']:.2f}")
+        f"cnn in clutter {out['closed_loop_rtf']:.2f} ({detail['closed_loop_rtf_redrawn']:.2f} with every frame drawn anew)")
     return {**{k: out[k] for k in KEYS}, "detail": detail}
 
 

@@ -39,6 +39,12 @@ SPEED_SHARE = 0.99
 CAMERA_TRIES = 4
 
 
+#: Aligned (or resting), a target below this share of every joint's speed limit is zero: the
+#: held height and tilt corrections decay toward zero but never reach it (1e-14 rad/s after 15 s),
+#: and an arm told 1e-14 rad/s never stops.
+REST_FLOOR = 1e-6
+
+
 #: Below this share of its speed budget a target's camera speed cannot reach the budget through the
 #: change of the Jacobian within one hold horizon (about a percent at the camera's own limits).
 AHEAD_FROM = 0.5
@@ -71,6 +77,7 @@ class JointPlanner:
         self.diffik = diffik
         self.guard = LimitGuard(robot.limits, T_R, T_D, guard.position_margin, guard.extra_ticks)
         self._half_inv_jerk = (0.5 / self.guard.jmax).tolist()     # s³/rad: a²/(2 q⃛max) per joint
+        self._rest_floor = (REST_FLOOR * self.guard.vmax).tolist()   # rad/s per joint
         self.redundant = robot.nv > 6
         w = np.asarray(diffik.weights, dtype=float)
         self._weights = None if (w == 1.0).all() else w      # unit weights change no number: skip them
@@ -139,6 +146,8 @@ class JointPlanner:
                 lim = self.robot.limits
                 gradient = joint_limit_gradient(angles, lim.lower, lim.upper, p.null_speed)
             target = target + (gradient - inv.pinv @ (J @ gradient))     # inv.null @ gradient, as two products
+        if r_x == r_y == 0.0 and phi_nf == 0.0 and all(abs(x) <= f for x, f in zip(target.tolist(), self._rest_floor)):
+            target = np.zeros_like(target)
         v_budget, w_budget = SPEED_SHARE * c.v_max, SPEED_SHARE * c.w_max
         if start is not None:
             v_extra, w_extra = self.speed_reserve(J, *start)

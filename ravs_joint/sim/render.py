@@ -134,6 +134,10 @@ class Renderer:
         items: further objects on the table.
         look: the scene's :class:`Appearance`.
         seed: seeds the per-frame noise.
+        texture_px: the table texture's side (px).
+        keep_last: keep the last noise-free image and give it again (with new noise) while the
+            camera, its twist and the view are exactly those it was drawn for: an arm at rest is
+            drawn once. The images are the same either way.
     """
 
     scene: Scene
@@ -142,6 +146,7 @@ class Renderer:
     look: Appearance = field(default_factory=Appearance)
     seed: int = 0
     texture_px: int = 1280
+    keep_last: bool = True
 
     def __post_init__(self) -> None:
         self._rng = np.random.default_rng(self.seed)
@@ -164,6 +169,7 @@ class Renderer:
                                   np.array(self.look.tint, np.float32) * np.float32(np.clip(light, 0.3, 2.0))))
         self._noise: dict[tuple[int, int], np.ndarray] = {}
         self._lit: dict[tuple[int, int], np.ndarray] = {}
+        self._last: tuple[tuple, np.ndarray] | None = None     # the last noise-free image and what it was drawn from
 
     def _lit_level(self, i: int, lv_index: int) -> np.ndarray:
         """Object ``i``'s sprite level ``lv_index`` with its colour premultiplied by the object's
@@ -224,6 +230,18 @@ class Renderer:
             hide_target: draw the scene without its target (negative examples).
         """
         rng = self._rng if rng is None else rng
+        # a camera at rest sees the same scene again: draw it once, only the sensor noise is new
+        key = (camera, pose.homogeneous.tobytes(), None if twist is None else np.asarray(twist, float).tobytes(),
+               None if view is None else np.asarray(view, float).tobytes(), size, hide_target)
+        if self.keep_last and self._last is not None and self._last[0] == key:
+            return self._add_noise(self._last[1], rng)
+        clean = self._draw(camera, pose, twist, view, size, hide_target)
+        self._last = (key, clean) if self.keep_last else None
+        return self._add_noise(clean, rng)
+
+    def _draw(self, camera: Camera, pose: pin.SE3, twist: np.ndarray | None, view: np.ndarray | None,
+              size: tuple[int, int] | None, hide_target: bool) -> np.ndarray:
+        """The noise-free image of :meth:`render` (the same arguments but ``rng``)."""
         V = np.eye(3) if view is None else np.vstack([np.asarray(view, float)[:2], [0, 0, 1.0]])
         W, H = (camera.width, camera.height) if size is None else (int(size[0]), int(size[1]))
         K = V @ camera.K
@@ -289,14 +307,15 @@ class Renderer:
             bg *= keep[..., None]
             bg += layer[..., :3]
             out[y0c:y1c, x0c:x1c] = cv2.convertScaleAbs(bg)     # rounds and saturates to uint8
-        return self._add_noise(out, rng)
+        return out
 
     def _add_noise(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Gaussian sensor noise: a window of a per-size noise bank at a random offset, added as
-        its positive and negative parts with uint8 saturation (two SIMD passes)."""
+        its positive and negative parts with uint8 saturation (two SIMD passes). Always a new
+        array: ``img`` may be the kept image of :meth:`render`."""
         sigma = self.look.noise
         if sigma <= 0:
-            return img
+            return img.copy()
         H, W = img.shape[:2]
         bank = self._noise.get((H, W))
         if bank is None:
