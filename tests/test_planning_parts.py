@@ -7,7 +7,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from ravs_joint.planning.diffik import damped_pinv
+from ravs_joint.planning.diffik import DampedSolver, damped_pinv
 from ravs_joint.planning.goals import GoalWindow
 from ravs_joint.planning.position import camera_turn, turn_about
 from ravs_joint.sim.run import resolve_config, run_servo
@@ -37,11 +37,32 @@ def test_the_damped_inverse_is_the_svd_formula(n, seed, rank_drop, scale):
     np.testing.assert_allclose(inv.pinv, pinv, atol=1e-8 * max(1.0, np.abs(pinv).max()))
 
 
+@settings(max_examples=200, deadline=None)
+@given(n=st.sampled_from([3, 5, 6, 7, 12]), seed=st.integers(0, 2**31), weak=st.floats(0.0, 3.0),
+       weighted=st.booleans(), scale=st.floats(1e-3, 10.0))
+def test_the_solver_applies_the_damped_inverse(n, seed, weak, weighted, scale):
+    """``DampedSolver.solve(V)`` is ``damped_pinv(...).pinv @ V``, with the same σ_min and λ, on both
+    sides of ε: a column scaled by ``weak`` puts σ_min anywhere from 0 to well above ε."""
+    rng = np.random.default_rng(seed)
+    J = rng.normal(size=(6, n)) * scale
+    J[:, 0] *= weak * 0.02
+    W = np.array([1.0, 1.0, 2.0, 0.5, 1.0, 1.0]) if weighted else None
+    V = rng.normal(size=6)
+    inv, dls = damped_pinv(J, 0.02 * scale, 0.02 * scale, W), DampedSolver(J, 0.02 * scale, 0.02 * scale, W)
+    want = inv.pinv @ V
+    np.testing.assert_allclose(dls.solve(V), want, atol=1e-9 * max(1.0, np.abs(want).max()))
+    assert dls.sigma_min == pytest.approx(inv.sigma_min, rel=1e-9, abs=1e-12) and dls.damping == pytest.approx(inv.damping)
+
+
 def test_the_damped_inverse_refuses_bad_input_in_one_line():
     with pytest.raises(ValueError, match=r"J must have shape \(6, n\), got \(5, 6\)"):
         damped_pinv(np.zeros((5, 6)), 0.02, 0.02)
     with pytest.raises(np.linalg.LinAlgError, match="not finite"):
         damped_pinv(np.full((6, 6), np.nan), 0.02, 0.02)
+    with pytest.raises(np.linalg.LinAlgError, match="not finite"):
+        DampedSolver(np.full((6, 7), np.inf), 0.02, 0.02)
+    with pytest.raises(ValueError, match=r"V must have shape \(6,\), got \(3,\)"):
+        DampedSolver(np.eye(6), 0.02, 0.02).solve(np.zeros(3))
 
 
 @settings(max_examples=60, deadline=None)

@@ -2,7 +2,8 @@
 
 * :func:`damped_pinv` — damped least squares ``J⁺ = Jᵀ (J Jᵀ + λ² I)⁻¹`` from the singular values, with
   the damping raised smoothly as the smallest singular value falls below a threshold
-  (Nakamura & Hanafusa; Chiaverini): ``λ² = λ_max² (1 − (σ_min/ε)²)`` for ``σ_min < ε``.
+  (Nakamura & Hanafusa; Chiaverini): ``λ² = λ_max² (1 − (σ_min/ε)²)`` for ``σ_min < ε``;
+  :class:`DampedSolver` — the same inverse applied to twists, without forming it.
 * :func:`hold_twist` — the camera's uncommanded DoF (height along the table normal, tilt about
   x and y) driven back to their start values, so long runs do not drift (:func:`held_parts`: the
   same from the poses' arrays, in two parts).
@@ -24,14 +25,16 @@ import math
 import numpy as np
 import pinocchio as pin
 
-try:   # numpy.linalg's LAPACK gufunc (private): numpy.linalg.eigh calls the same one
+try:   # numpy.linalg's LAPACK gufuncs (private): numpy.linalg.eigh and eigvalsh call the same ones
     from numpy.linalg import _umath_linalg
     _EIGH = getattr(_umath_linalg, "eigh_lo", None)
+    _EIGVALSH = getattr(_umath_linalg, "eigvalsh_lo", None)
 except ImportError:  # pragma: no cover - a numpy without the private module
-    _EIGH = None
+    _EIGH = _EIGVALSH = None
 
 from ..robot import RobotModel
 from .base import DiffIKParams
+from .quintic_checks import solve
 from .status import Status
 
 
@@ -57,6 +60,31 @@ class DampedInverse:
         return self._null
 
 
+def _gram_eigvalsh(G: np.ndarray) -> np.ndarray:
+    """``numpy.linalg.eigvalsh(G)``: the ascending eigenvalues (k,) of a real symmetric (k, k)
+    matrix, from its LAPACK call without the Python wrapper.
+
+    Raises:
+        numpy.linalg.LinAlgError: ``G`` is not finite.
+    """
+    _check_finite(G)
+    w = None
+    if _EIGVALSH is not None:
+        try:
+            w = _EIGVALSH(G, signature="d->d")
+        except (TypeError, ValueError):   # pragma: no cover - another numpy's gufunc signature
+            w = None
+    return np.linalg.eigvalsh(G) if w is None else w
+
+
+def _check_finite(G: np.ndarray) -> None:
+    """LinAlgError unless the Gram matrix ``G`` of a Jacobian is finite: its diagonal holds the
+    squares of every entry of the Jacobian, so one non-finite entry makes the trace non-finite."""
+    t = float(G.trace())
+    if not t - t == 0.0:
+        raise np.linalg.LinAlgError("the Jacobian is not finite")
+
+
 def _gram_eigh(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``numpy.linalg.eigh(G)`` of a real symmetric (k, k) matrix: its LAPACK call without the
     Python wrapper; ascending eigenvalues (k,) and their eigenvectors as columns (k, k).
@@ -64,15 +92,12 @@ def _gram_eigh(G: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     Raises:
         numpy.linalg.LinAlgError: ``G`` is not finite.
     """
+    _check_finite(G)
     if _EIGH is not None:
         try:
-            w, V = _EIGH(G, signature="d->dd")
+            return _EIGH(G, signature="d->dd")
         except (TypeError, ValueError):   # pragma: no cover - another numpy's gufunc signature
-            w = V = None
-        if w is not None:
-            if not (w[0] == w[0] and w[-1] == w[-1]):
-                raise np.linalg.LinAlgError("the Jacobian is not finite")
-            return w, V
+            pass
     return np.linalg.eigh(G)  # pragma: no cover
 
 
@@ -95,32 +120,89 @@ def damped_pinv(J: np.ndarray, epsilon: float, lambda_max: float, weights: np.nd
         ValueError: ``J`` or ``weights`` of the wrong shape.
         numpy.linalg.LinAlgError: ``J`` is not finite.
     """
+    J, W = _checked(J, weights)
+    Jw = J if W is None else J * W[:, None]
+    JT, tall, vectors, inv, sigma_min, lam2 = _spectrum(Jw, epsilon, lambda_max)
+    # (Jᵀ J + λ² I)⁻¹ Jᵀ = V diag(1/(σ²+λ²)) Vᵀ Jᵀ, or Jᵀ (J Jᵀ + λ² I)⁻¹ = Jᵀ U diag(1/(σ²+λ²)) Uᵀ
+    pinv_w = ((vectors * inv) @ (vectors.T @ JT)) if tall else ((JT @ vectors) * inv) @ vectors.T
+    pinv = pinv_w if W is None else pinv_w * W[None, :]
+    return DampedInverse(pinv, sigma_min, math.sqrt(lam2), J)
+
+
+class DampedSolver:
+    """The damped least-squares map of :func:`damped_pinv` applied to twists without forming the
+    (n, 6) inverse: ``solve(V)`` is ``damped_pinv(J, …).pinv @ V`` (what a planner that maps one
+    twist a detection needs). Where ``σ_min ≥ epsilon`` (no damping, the usual case) it needs only
+    the Gram matrix's eigenvalues and one linear solve, ``Jᵀ (J Jᵀ)⁻¹ V`` or ``(Jᵀ J)⁻¹ Jᵀ V``;
+    below, the eigenvectors of :func:`damped_pinv`.
+
+    Attributes:
+        sigma_min: smallest singular value of J (of the min(6, n) ones).
+        damping: λ used (same units as σ).
+
+    Raises (at construction):
+        ValueError: ``J`` (6, n) or ``weights`` (6,) of the wrong shape.
+        numpy.linalg.LinAlgError: ``J`` is not finite.
+    """
+
+    __slots__ = ("sigma_min", "damping", "_W", "_JT", "_tall", "_G", "_vectors", "_inv")
+
+    def __init__(self, J: np.ndarray, epsilon: float, lambda_max: float, weights: np.ndarray | None = None) -> None:
+        J, self._W = _checked(J, weights)
+        Jw = J if self._W is None else J * self._W[:, None]
+        self._tall = tall = Jw.shape[1] <= 6
+        self._JT = JT = Jw.T
+        G = JT @ Jw if tall else Jw @ JT
+        s2 = _gram_eigvalsh(G)
+        if s2[0] >= epsilon * epsilon:          # σ_min ≥ ε: λ = 0, a plain least-squares solve
+            self.sigma_min, self.damping, self._G, self._vectors, self._inv = math.sqrt(float(s2[0])), 0.0, G, None, None
+        else:
+            self._JT, _, self._vectors, self._inv, self.sigma_min, lam2 = _spectrum(Jw, epsilon, lambda_max)
+            self.damping, self._G = math.sqrt(lam2), None
+
+    def solve(self, V: np.ndarray) -> np.ndarray:
+        """Joint velocities (n,) rad/s for the twist ``V`` (6,) m/s, rad/s (ValueError naming another shape)."""
+        V = np.asarray(V, dtype=float)
+        if V.shape != (6,):
+            raise ValueError(f"V must have shape (6,), got {V.shape}")
+        if self._W is not None:
+            V = V * self._W
+        JT = self._JT
+        if self._G is not None:
+            return solve(self._G, (JT @ V)[:, None])[:, 0] if self._tall else JT @ solve(self._G, V[:, None])[:, 0]
+        E = self._vectors
+        return (E @ (self._inv * (E.T @ (JT @ V)))) if self._tall else JT @ (E @ (self._inv * (E.T @ V)))
+
+
+def _checked(J: np.ndarray, weights: np.ndarray | None) -> tuple[np.ndarray, np.ndarray | None]:
+    """``J`` (6, n) as floats and the row weights (6,), None where they are all 1 (x * 1.0 == x:
+    the same numbers, fewer operations); ValueError naming a wrong shape."""
     J = np.asarray(J, dtype=float)
     if J.ndim != 2 or J.shape[0] != 6:
         raise ValueError(f"J must have shape (6, n), got {J.shape}")
     W = None if weights is None else np.asarray(weights, dtype=float)
     if W is not None and W.shape != (6,):
         raise ValueError(f"weights must have shape (6,), got {W.shape}")
-    if W is not None and (W == 1.0).all():
-        W = None                                        # x * 1.0 == x: the same numbers, fewer operations
-    Jw = J if W is None else J * W[:, None]
+    return J, (None if W is not None and (W == 1.0).all() else W)
+
+
+def _spectrum(Jw: np.ndarray, epsilon: float, lambda_max: float) -> tuple:
+    """What :func:`damped_pinv` and :func:`damped_solve` build on: ``Jwᵀ`` (n, 6), whether ``Jw``
+    is tall (n ≤ 6: the Gram matrix is ``Jᵀ J``), the Gram matrix's eigenvectors (k, k), the
+    damped inverse eigenvalues ``1/(σ² + λ²)`` (k,) (0 for an undamped σ = 0: no gain on a
+    direction J cannot move), σ_min and λ²."""
     tall = Jw.shape[1] <= 6
     JT = Jw.T
     s2, vectors = _gram_eigh(JT @ Jw if tall else Jw @ JT)     # ascending σ², (k, k)
-    s2 = np.maximum(s2, 0.0)                                   # round-off below an exact zero
+    if s2[0] < 0.0:                                            # round-off below an exact zero (ascending:
+        s2 = np.maximum(s2, 0.0)                               # the smallest first)
     sigma_min = math.sqrt(float(s2[0]))
     lam2 = 0.0
     if sigma_min < epsilon:
         lam2 = lambda_max**2 * (1.0 - (sigma_min / epsilon) ** 2)
     d = s2 + lam2 if lam2 else s2
-    if d[0] > 0.0:
-        inv = 1.0 / d
-    else:                          # σ = 0 undamped (lambda_max 0): no gain on a direction J cannot move
-        inv = np.divide(1.0, d, out=np.zeros_like(d), where=d > 0.0)
-    # (Jᵀ J + λ² I)⁻¹ Jᵀ = V diag(1/(σ²+λ²)) Vᵀ Jᵀ, or Jᵀ (J Jᵀ + λ² I)⁻¹ = Jᵀ U diag(1/(σ²+λ²)) Uᵀ
-    pinv_w = ((vectors * inv) @ (vectors.T @ JT)) if tall else ((JT @ vectors) * inv) @ vectors.T
-    pinv = pinv_w if W is None else pinv_w * W[None, :]
-    return DampedInverse(pinv, sigma_min, math.sqrt(lam2), J)
+    inv = 1.0 / d if d[0] > 0.0 else np.divide(1.0, d, out=np.zeros_like(d), where=d > 0.0)
+    return JT, tall, vectors, inv, sigma_min, lam2
 
 
 def hold_twist(pose: pin.SE3, reference: pin.SE3, gain_height: float, gain_tilt: float) -> np.ndarray:
@@ -144,14 +226,15 @@ def held_parts(R: np.ndarray, p: np.ndarray, n: np.ndarray, p_ref: np.ndarray, g
     """:func:`hold_twist` as its linear and angular parts (3,) each, from the arrays of the poses:
     the camera's rotation ``R`` (3, 3) and position ``p`` (3,), the reference's optical axis ``n``
     (3,) and position ``p_ref`` (3,) (a planner keeps the reference's once)."""
-    height_err = float(n @ (p_ref - p))  # m, + means move along n
     (z0, z1, z2), (n0, n1, n2) = R[:, 2].tolist(), n.tolist()
-    # gain_tilt (z × n) (rotates z toward n), each component as numpy.cross computes it
-    k = gain_height * height_err
-    world = np.array([[k * n0, gain_tilt * (z1 * n2 - z2 * n1)], [k * n1, gain_tilt * (z2 * n0 - z0 * n2)],
-                      [k * n2, gain_tilt * (z0 * n1 - z1 * n0)]])      # columns: v, ω in the base frame
-    camera = R.T @ world
-    return camera[:, 0], camera[:, 1]
+    (p0, p1, p2), (r0, r1, r2) = p.tolist(), p_ref.tolist()
+    k = gain_height * (n0 * (r0 - p0) + n1 * (r1 - p1) + n2 * (r2 - p2))   # 1/s · m, + means move along n
+    # in the base frame v = k n and ω = gain_tilt (z × n) (rotates z toward n); in the camera's, Rᵀ v and Rᵀ ω
+    v = (k * n0, k * n1, k * n2)
+    w = (gain_tilt * (z1 * n2 - z2 * n1), gain_tilt * (z2 * n0 - z0 * n2), gain_tilt * (z0 * n1 - z1 * n0))
+    (a, b, c), (d, e, f), (g, h, i) = R.tolist()
+    return (np.array([a * v[0] + d * v[1] + g * v[2], b * v[0] + e * v[1] + h * v[2], c * v[0] + f * v[1] + i * v[2]]),
+            np.array([a * w[0] + d * w[1] + g * w[2], b * w[0] + e * w[1] + h * w[2], c * w[0] + f * w[1] + i * w[2]]))
 
 
 def servo_twist(v_xy: np.ndarray, w_z: float, hold: np.ndarray) -> np.ndarray:

@@ -26,7 +26,7 @@ import pinocchio as pin
 from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
 from .base import DiffIKParams, GuardParams, ReplanInput, ReplanResult
-from .diffik import damped_pinv, held_parts, joint_limit_gradient
+from .diffik import DampedSolver, held_parts, joint_limit_gradient
 from .guard import LimitGuard
 from .segments import RestSegment, Segment
 from .status import Status
@@ -77,7 +77,7 @@ class JointPlanner:
         self.diffik = diffik
         self.guard = LimitGuard(robot.limits, T_R, T_D, guard.position_margin, guard.extra_ticks)
         self._half_inv_jerk = (0.5 / self.guard.jmax).tolist()     # s³/rad: a²/(2 q⃛max) per joint
-        self._rest_floor = (REST_FLOOR * self.guard.vmax).tolist()   # rad/s per joint
+        self._rest_floor = REST_FLOOR * self.guard.vmax      # (nv,) rad/s
         self.redundant = robot.nv > 6
         w = np.asarray(diffik.weights, dtype=float)
         self._weights = None if (w == 1.0).all() else w      # unit weights change no number: skip them
@@ -88,7 +88,7 @@ class JointPlanner:
         lim = robot.limits
         finite = np.isfinite(lim.lower) & np.isfinite(lim.upper)     # as diffik.joint_limit_gradient
         lo, hi = np.where(finite, lim.lower, 0.0), np.where(finite, lim.upper, 0.0)
-        self._gradient = (bool(finite.all()), list(zip((0.5 * (lo + hi)).tolist(), (0.5 * (hi - lo)).tolist())))
+        self._gradient = (bool(finite.all()), 0.5 * (lo + hi), 0.5 * (hi - lo))
         self._segment: Segment = RestSegment(robot.nv)
         self._t0 = 0.0
         self._now, self._last_jacobian = 0.0, None
@@ -122,31 +122,31 @@ class JointPlanner:
         on the way, :meth:`speed_reserve`, is kept out of the camera's speed budget)."""
         p = self.diffik
         R, position, J = self._kinematics(q)
-        inv = damped_pinv(J, p.epsilon, p.lambda_max, self._weights)
+        dls = DampedSolver(J, p.epsilon, p.lambda_max, self._weights)
         statuses, details = set(), {}
         slow = 1.0
-        if inv.sigma_min < p.epsilon:
-            slow = inv.sigma_min / p.epsilon
+        if dls.sigma_min < p.epsilon:
+            slow = dls.sigma_min / p.epsilon
             statuses.add(Status.SINGULARITY)
-            details[Status.SINGULARITY] = f"sigma_min {inv.sigma_min:.4g} < {p.epsilon:g}: damped, slowed x{slow:.2f}"
+            details[Status.SINGULARITY] = f"sigma_min {dls.sigma_min:.4g} < {p.epsilon:g}: damped, slowed x{slow:.2f}"
         v, w = held_parts(R, position, *self._held, p.hold_gain_height, p.hold_gain_tilt)
         c = self.cartesian
         k = -c.v_max * slow
         r_x, r_y = np.asarray(r_nf, dtype=float).tolist()
         # diffik.servo_twist of (k r_nf, -ω_max slow φ_nf), assembled from the held parts directly
         V = np.array([k * r_x, k * r_y, v[2], w[0], w[1], -c.w_max * slow * float(phi_nf)], dtype=float)
-        target = inv.pinv @ V
         if self.redundant and p.null_speed > 0:
             angles = self._angles(q) if angles is None else angles
-            all_finite, ranges = self._gradient
-            if all_finite:   # diffik.joint_limit_gradient's numbers (per joint, in plain floats), its ranges kept
-                speed = -p.null_speed
-                gradient = np.array([speed * (x - mid) / half for x, (mid, half) in zip(angles.tolist(), ranges)])
+            all_finite, mid, half = self._gradient
+            if all_finite:   # diffik.joint_limit_gradient's numbers, its ranges kept
+                gradient = -p.null_speed * (angles - mid) / half
             else:
                 lim = self.robot.limits
                 gradient = joint_limit_gradient(angles, lim.lower, lim.upper, p.null_speed)
-            target = target + (gradient - inv.pinv @ (J @ gradient))     # inv.null @ gradient, as two products
-        if r_x == r_y == 0.0 and phi_nf == 0.0 and all(abs(x) <= f for x, f in zip(target.tolist(), self._rest_floor)):
+            target = dls.solve(V - J @ gradient) + gradient      # J⁺ V + (I − J⁺ J) gradient
+        else:
+            target = dls.solve(V)
+        if r_x == r_y == 0.0 and phi_nf == 0.0 and bool((np.abs(target) <= self._rest_floor).all()):
             target = np.zeros_like(target)
         v_budget, w_budget = SPEED_SHARE * c.v_max, SPEED_SHARE * c.w_max
         if start is not None:
