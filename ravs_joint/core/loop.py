@@ -52,21 +52,57 @@ class LoopRecord:
     detector_seconds: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
 
+@dataclass
+class _Ticks:
+    """The loop's records as it fills them: ``done`` ticks of ``t`` and ``qd_cmd`` so far."""
+
+    t: np.ndarray
+    qd_cmd: np.ndarray
+    seconds: list[float] = field(default_factory=list)
+    done: int = 0
+
+    def record(self) -> LoopRecord:
+        """The ticks done."""
+        return LoopRecord(self.t[:self.done], self.qd_cmd[:self.done], np.asarray(self.seconds))
+
+
 def run_loop(core: ServoCore, driver: RobotDriver, source: FrameSource, detector: Detector, timing: LoopTiming, *,
              on_frame: Callable[[Frame, OBB | None], None] | None = None,
-             on_tick: Callable[[RobotState, np.ndarray], None] | None = None) -> LoopRecord:
-    """Run ``core`` for ``timing.duration`` seconds of the driver's clock.
+             on_tick: Callable[[RobotState, np.ndarray], None] | None = None,
+             stop: Callable[[], bool] | None = None,
+             on_abort: Callable[[LoopRecord, BaseException], None] | None = None) -> LoopRecord:
+    """Run ``core`` for ``timing.duration`` seconds of the driver's clock, or until ``stop``.
+
+    The driver is stopped on every way out, an exception's included.
 
     Args:
         on_frame: called with every frame and its detection.
         on_tick: called at every tick with the state read and the command about to be sent.
+        stop: asked after every tick's command is sent; True ends the loop there (the record
+            then holds the ticks done, at least one).
+        on_abort: called with the record of the ticks done and the exception when one leaves
+            the loop (after the driver is stopped, before the exception goes on).
     """
     n_ticks = int(round(timing.duration / driver.T_R)) + 1
     state = driver.read_state()
     core.start(state.q)
-    t_hist = np.zeros(n_ticks)
-    qd_cmd = np.zeros((n_ticks, state.qd.shape[0]))
-    seconds: list[float] = []
+    ticks = _Ticks(np.zeros(n_ticks), np.zeros((n_ticks, state.qd.shape[0])))
+    try:
+        _run_ticks(core, driver, source, detector, timing, state, ticks, on_frame, on_tick, stop)
+    except BaseException as exc:
+        driver.stop()
+        if on_abort is not None:
+            on_abort(ticks.record(), exc)
+        raise
+    driver.stop()
+    return ticks.record()
+
+
+def _run_ticks(core: ServoCore, driver: RobotDriver, source: FrameSource, detector: Detector, timing: LoopTiming,
+               state: RobotState, ticks: _Ticks, on_frame: Callable[[Frame, OBB | None], None] | None,
+               on_tick: Callable[[RobotState, np.ndarray], None] | None, stop: Callable[[], bool] | None) -> None:
+    """The ticks of :func:`run_loop` from ``state``, the first tick's, into ``ticks``."""
+    t_hist, qd_cmd, seconds, n_ticks = ticks.t, ticks.qd_cmd, ticks.seconds, ticks.t.shape[0]
     pending: deque = deque()
     # bound once: the loop runs every tick (thousands a second of simulated time)
     read_state, send_velocity, next_capture, command = driver.read_state, driver.send_velocity, source.next_capture, core.command
@@ -93,5 +129,6 @@ def run_loop(core: ServoCore, driver: RobotDriver, source: FrameSource, detector
             on_tick(state, qd)
         t_hist[k], qd_cmd[k] = t, qd
         send_velocity(qd)
-    driver.stop()
-    return LoopRecord(t_hist, qd_cmd, np.asarray(seconds))
+        ticks.done = k + 1
+        if stop is not None and stop():
+            break

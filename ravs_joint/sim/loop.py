@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..camera import Camera
-from ..core import Detector, Frame, FrameSource, LoopTiming, ServoCore, run_loop
+from ..core import Detector, Frame, FrameSource, LoopRecord, LoopTiming, ServoCore, run_loop
 from ..core.protocols import RobotState
 from ..perception.obb import OBB
 from ..planning.status import EventLog
@@ -85,22 +85,21 @@ class _Recorder:
     computes the poses and twists with the same kinematics calls, out of the loop.
     """
 
-    def __init__(self, sim: SimulatedRobot, n_ticks: int) -> None:
+    def __init__(self, sim: SimulatedRobot) -> None:
         self.sim = sim
-        self.n_ticks = n_ticks
         self._seen: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 
     def tick(self, state: RobotState, qd: np.ndarray) -> None:
         self._seen.append((state.q, qd, self.sim.angles))
 
-    def finish(self) -> None:
-        """The arrays ``angles`` (K, nv), ``R`` (K, 3, 3), ``p`` (K, 3), ``twist`` (K, 6) of the ticks seen."""
+    def finish(self, K: int) -> None:
+        """The arrays ``angles`` (K, nv), ``R`` (K, 3, 3), ``p`` (K, 3), ``twist`` (K, 6) of the first
+        ``K`` ticks seen (the loop's record: a tick left by an exception is seen but not recorded)."""
         robot = self.sim.robot
         model, data, fid = robot.model, robot.model.createData(), robot.camera_frame_id
-        K = self.n_ticks
         self.angles, self.R, self.p, self.twist = np.zeros((K, robot.nv)), np.zeros((K, 3, 3)), np.zeros((K, 3)), np.zeros((K, 6))
         local = pin.ReferenceFrame.LOCAL
-        for k, (q, qd, angles) in enumerate(self._seen):
+        for k, (q, qd, angles) in enumerate(self._seen[:K]):
             pin.computeJointJacobians(model, data, q)
             M = pin.updateFramePlacement(model, data, fid)
             self.R[k], self.p[k] = M.rotation, M.translation
@@ -111,8 +110,10 @@ class _Recorder:
 
 def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTiming, *,
              source: FrameSource | None = None,
-             frame_sink: Callable[[Frame, OBB | None], Any] | None = None) -> LoopResult:
-    """Run the closed loop for ``timing.duration`` seconds of simulated time.
+             frame_sink: Callable[[Frame, OBB | None], Any] | None = None,
+             stop: Callable[[], bool] | None = None,
+             on_abort: Callable[[LoopResult, BaseException], None] | None = None) -> LoopResult:
+    """Run the closed loop for ``timing.duration`` seconds of simulated time, or until ``stop``.
 
     Args:
         world: robot, camera, scene, controller period, tracking, renderer.
@@ -122,13 +123,28 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
         source: the frames; default the scene seen from the simulated robot's camera (a replay
             source drives the core against the simulated robot instead).
         frame_sink: called with every frame and its detection (a video writer).
+        stop: asked after every tick (:func:`~ravs_joint.core.run_loop`); True ends the run
+            there, and the result holds the ticks done.
+        on_abort: called with the result of the ticks done and the exception when one leaves
+            the loop, before it goes on (to write what exists).
     """
     sim = SimulatedRobot(world.robot, world.T_R, world.tracking)
     if source is None:
         source = SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
-    rec = _Recorder(sim, int(round(timing.duration / world.T_R)) + 1)
-    out = run_loop(core, sim, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick)
-    rec.finish()
+    rec = _Recorder(sim)
+
+    def aborted(out: LoopRecord, exc: BaseException) -> None:
+        if on_abort is not None:
+            on_abort(_result(world, core, out, rec), exc)
+
+    out = run_loop(core, sim, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick, stop=stop,
+                   on_abort=aborted)
+    return _result(world, core, out, rec)
+
+
+def _result(world: World, core: ServoCore, out: LoopRecord, rec: _Recorder) -> LoopResult:
+    """The run's result from the loop's record of ``K`` ticks and the first ``K`` ticks the recorder saw."""
+    rec.finish(out.t.shape[0])
     target = np.asarray(core.target.target_px, dtype=float)
     err = world.scene.errors(rec.R, rec.p, world.camera, target, core.target.phi_target)
     det_t = np.asarray([t for t, _ in core.detections])
