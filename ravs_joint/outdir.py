@@ -1,14 +1,22 @@
 """The output folder of a command: made only once the command's input is checked, and removed
 again if the command is refused afterwards (a :class:`~ravs_joint.errors.RavsError` while it
 writes), so that bad input leaves no empty or half-written folder behind. A folder that existed
-before the command is never removed."""
+before the command is never removed: the files the command writes are (an earlier run's before
+the command writes, so that the folder never mixes two runs; its own if it is refused), and no
+other file in it is touched.
+
+A file is written under a temporary name in its folder (:func:`partial_path`) and moved onto
+its name when complete (:func:`replacing`), so that a crash while writing never leaves a
+truncated file under the real name.
+"""
 
 from __future__ import annotations
 
+import os
 import shutil
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Iterator
+from typing import Iterator, Sequence
 
 from .errors import ConfigError, RavsError
 
@@ -29,10 +37,40 @@ def _remove(created: Path | None) -> None:
         shutil.rmtree(created, ignore_errors=True)
 
 
+def partial_path(path: Path) -> Path:
+    """The temporary name ``path`` is written under: hidden, in the same folder, the same suffix
+    (``video.mp4`` -> ``.video.partial.mp4``: the suffix picks the format of some writers)."""
+    return path.with_name(f".{path.stem}.partial{path.suffix}")
+
+
 @contextmanager
-def output_folder(path: str | Path, option: str = "--out") -> Iterator[Path]:
+def replacing(path: Path) -> Iterator[Path]:
+    """The temporary path to write ``path`` to in the block; moved onto ``path`` (``os.replace``,
+    atomic within a folder) when the block ends, removed if the block fails."""
+    tmp = partial_path(path)
+    try:
+        yield tmp
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    os.replace(tmp, path)
+
+
+def remove_files(folder: Path, names: Sequence[str]) -> None:
+    """Remove the files ``folder/NAME`` and their temporary names, those that exist."""
+    for name in names:
+        for p in (folder / name, partial_path(folder / name)):
+            if p.is_file() or p.is_symlink():
+                p.unlink()
+
+
+@contextmanager
+def output_folder(path: str | Path, option: str = "--out", replaces: Sequence[str] = ()) -> Iterator[Path]:
     """Create the folder ``path`` for the block and check that it can be written; if the block is
     refused (a RavsError), remove what this created and let the error through.
+
+    ``replaces``: the names of the files the command writes in the folder. Those of an earlier
+    command are removed before the block, and the block's own if it is refused.
 
     Raises:
         ConfigError: the folder cannot be created or written (named by ``option``).
@@ -47,7 +85,14 @@ def output_folder(path: str | Path, option: str = "--out") -> Iterator[Path]:
         _remove(created)
         raise ConfigError(f"{option} {out}: cannot write there ({exc.strerror or exc})") from None
     try:
+        remove_files(out, replaces)
+    except OSError as exc:
+        raise ConfigError(f"{option} {out}: cannot replace the earlier run's files ({exc.strerror or exc})") from None
+    try:
         yield out
     except RavsError:
-        _remove(created)
+        if created is not None:
+            _remove(created)
+        else:
+            remove_files(out, replaces)
         raise

@@ -18,12 +18,27 @@ def _fmt(v: Any, spec: str = ".3f") -> str:
     return "-" if v is None else format(v, spec)
 
 
+def _interrupted(summary: dict[str, Any], duration: float, out: Path, video: bool) -> int:
+    """Say that the run of ``duration`` s was interrupted and what it wrote (one line, stderr);
+    the exit status, 128 + the signal's number."""
+    import signal
+    files = f"{out / 'run.json'} (ended: interrupted), trajectory.npz" + (" and video.mp4" if video else "")
+    t = summary["t_reached"]
+    sys.stderr.write(f"ravs-joint servo: interrupted by {summary['signal']} at t = {t:.2f} s of "
+                     f"{duration:g} s: wrote {files}\n")
+    return 128 + int(signal.Signals[summary["signal"]])
+
+
 def cmd_servo(a: argparse.Namespace) -> int:
     from ..planning.status import why_not_converged
+    from ..sim.outputs import VIDEO
     from ..sim.run import resolve_config, run_servo
 
     cfg = resolve_config(**run_kwargs(a))
-    summary, _ = run_servo(cfg, Path(a.out), video=Path(a.out) / "video.mp4" if a.video else None)
+    out = Path(a.out)
+    summary, _ = run_servo(cfg, out, video=out / VIDEO if a.video else None, interruptible=True)
+    if summary["ended"] == "interrupted":
+        return _interrupted(summary, cfg["sim"]["duration"], out, a.video and (out / VIDEO).is_file())
     if not a.quiet:
         fe, lr = summary["final_error"], summary["limit_ratios"]
         print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, planner {cfg['planner']['name']}, "

@@ -94,7 +94,8 @@ def build_parser() -> argparse.ArgumentParser:
     s = sub.add_parser("servo", help="run one closed-loop servo simulation and write run.json + trajectory.npz")
     robot_args(s)
     run_args(s)
-    s.add_argument("--out", required=True, help="output folder")
+    s.add_argument("--out", required=True, help="output folder; a run there before is replaced whole: its run.json, "
+                                                "trajectory.npz and video.mp4 are removed first (other files are left alone)")
     s.add_argument("--video", action="store_true", help="also write OUT/video.mp4: the camera view with the detected OBB, "
                                                         "the target and the OBB's path (rendered even for the oracle)")
     s.add_argument("--quiet", action="store_true", help="print nothing but errors")

@@ -33,6 +33,8 @@ from ..sources.capture import open_video
 
 #: The image files ``detect --images`` reads from a folder.
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp")
+#: What ``detect`` writes into its folder: an earlier detect's are replaced, a refused one's removed.
+DETECT_FILES = ("detections.csv", "annotated.mp4", "summary.json")
 
 
 def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], seed: int = 0, initial: str = "any",
@@ -236,7 +238,8 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
     A frame is numbered by its place in the video or the folder (name order): an image file
     OpenCV cannot read is skipped (no row), counted under ``skipped``, its path the
     ``first_skipped``. Nothing is written unless a frame is read, and ``out`` is removed again if
-    this call made it and is then refused. The video capture and writer are released on every
+    this call made it and is then refused (in a folder that existed, the files this call writes:
+    :data:`DETECT_FILES`). The video capture and writer are released on every
     path, an error of the detector's included.
 
     Raises:
@@ -253,7 +256,7 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
         first = next(frames, None)
         if first is None:
             raise _nothing_read(video, images, media)
-        with output_folder(out) as od:
+        with output_folder(out, replaces=DETECT_FILES) as od:
             bar = None if quiet else progress_bar("frame")
             n, found, secs = _detect_frames(det, itertools.chain([first], frames), od, media.fps, bar, media.count)
             summary = {"frames": n, "detected": found, "median_ms": float(np.median(secs) * 1e3),

@@ -10,15 +10,16 @@ from __future__ import annotations
 
 from contextlib import nullcontext
 from pathlib import Path
-from typing import Any, Mapping
+from typing import Any, Callable, Mapping
 
+from ..errors import RavsError
+from ..interrupt import SignalStop, stop_on_signals
 from ..outdir import output_folder
-
 from ..robot import RobotModel
 from .build import Built, build
 from .loop import LoopResult, simulate
 from .metrics import summarize
-from .outputs import write_outputs
+from .outputs import RUN_FILES, Ending, write_outputs
 from .resolve import resolve_config, resolve_robot
 from .spec import RunSpec
 from .video import ServoVideo
@@ -32,35 +33,66 @@ def build_run(cfg: Mapping[str, Any], robot: RobotModel | None = None, render: b
     return build(RunSpec.from_config(cfg), robot, render)
 
 
-def simulate_built(built: Built, frame_sink=None) -> LoopResult:
-    """Run the built parts in the simulated world."""
-    return simulate(built.world, built.core, built.detector, built.timing, frame_sink=frame_sink)
+def simulate_built(built: Built, frame_sink=None, stop: Callable[[], bool] | None = None,
+                   on_abort: Callable[[LoopResult, BaseException], None] | None = None) -> LoopResult:
+    """Run the built parts in the simulated world (``stop``, ``on_abort``: :func:`.loop.simulate`'s)."""
+    return simulate(built.world, built.core, built.detector, built.timing, frame_sink=frame_sink, stop=stop,
+                    on_abort=on_abort)
 
 
 def run_servo(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotModel | None = None,
-              video: Path | None = None) -> tuple[dict[str, Any], LoopResult]:
+              video: Path | None = None, interruptible: bool = False) -> tuple[dict[str, Any], LoopResult]:
     """Build, simulate and summarize one run; write its files if ``out`` is given, and with
     ``video`` an MP4 of the camera view (rendered even for the oracle detector).
 
     ``out`` is created once the configuration is checked and the parts built, and removed again
-    if this call created it and the run is then refused (:mod:`ravs_joint.outdir`)."""
+    if this call created it and the run is then refused (:mod:`ravs_joint.outdir`); an earlier
+    run's files in it (:data:`.outputs.RUN_FILES`) are removed first. The files are written
+    however the run ends: run.json's ``ended`` (:class:`.outputs.Ending`) says how. An unexpected
+    exception (a bug) is written as ``ended: error`` and then goes on; so does a KeyboardInterrupt
+    (``ended: interrupted``). ``interruptible``: SIGINT and SIGTERM during the run end it at the
+    next tick instead (:func:`ravs_joint.interrupt.stop_on_signals`, for the run only), and this
+    returns; the summary's ``signal`` names the signal.
+    """
     built = build_run(cfg, robot, render=video is not None)
-    with nullcontext() if out is None else output_folder(out):   # an unwritable folder is refused before the run
-        return _simulate_and_write(built, None if out is None else Path(out), video)
+    with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):   # refused before the run if unwritable
+        with stop_on_signals() if interruptible else nullcontext(None) as stop:
+            return _simulate_and_write(built, None if out is None else Path(out), video, stop)
 
 
-def _simulate_and_write(built: Built, out: Path | None, video: Path | None) -> tuple[dict[str, Any], LoopResult]:
-    """Simulate the built run (and its video), summarize it and write its files to ``out``."""
+def _simulate_and_write(built: Built, out: Path | None, video: Path | None,
+                        stop: SignalStop | None) -> tuple[dict[str, Any], LoopResult]:
+    """Simulate the built run (and its video) until its end or ``stop``, summarize it and write its
+    files to ``out``; on an exception, write what exists and let the exception go on."""
     writer = None
     if video is not None:
         spec = built.spec
         writer = ServoVideo(video, spec.camera.fps, spec.target_px, spec.task.phi_target, spec.task.symmetry_period)
+    duration = built.spec.sim.duration
+
+    def aborted(res: LoopResult, exc: BaseException) -> None:
+        if writer is not None:
+            writer.close()
+        if out is not None and not isinstance(exc, RavsError):   # a refusal writes nothing (outdir removes it)
+            write_outputs(out, built, res, {**Ending.of(res, duration, exc=exc).as_dict(), **_partial_summary(built, res)})
+
     try:
-        res = simulate_built(built, frame_sink=None if writer is None else writer.on_frame)
+        res = simulate_built(built, frame_sink=None if writer is None else writer.on_frame, stop=stop, on_abort=aborted)
     finally:
         if writer is not None:
             writer.close()
-    summary = summarize(built, res)
+    summary = {**Ending.of(res, duration, signal=None if stop is None else stop.name).as_dict(), **summarize(built, res)}
     if out is not None:
         write_outputs(out, built, res, summary)
     return summary, res
+
+
+def _partial_summary(built: Built, res: LoopResult) -> dict[str, Any]:
+    """The summary of a run left by an exception, as far as it can be made: none before the first
+    tick, nor if summarizing fails too (the run's own exception is the one to report)."""
+    if not res.t.size:
+        return {}
+    try:
+        return summarize(built, res)
+    except Exception:
+        return {}

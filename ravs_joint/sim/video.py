@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import cv2
@@ -10,6 +11,7 @@ import numpy as np
 
 from ..core.protocols import Frame
 from ..errors import ConfigError
+from ..outdir import partial_path
 from ..perception.draw import draw_obb, draw_path, draw_target
 from ..perception.obb import OBB
 from ..servo import image_errors
@@ -17,6 +19,9 @@ from ..servo import image_errors
 
 class ServoVideo:
     """Writes one frame per camera image (``frame``, or ``on_frame`` as the loop's observer), then ``close()``.
+
+    The frames go to a temporary file beside ``path`` that ``close()`` finishes and moves onto
+    ``path``: a video under its name is always complete and plays.
 
     Args:
         path: the MP4 file (mp4v codec).
@@ -44,6 +49,14 @@ class ServoVideo:
 
     def frame(self, t: float, image: np.ndarray, obb: OBB | None, truth: OBB | None) -> None:
         """Draw and write the image (BGR uint8 H×W×3) captured at ``t`` s with its detection."""
+        img = self.draw(t, image, obb, truth)
+        if self._writer is None:
+            self._writer = self._open(img.shape[1], img.shape[0])
+        self._writer.write(img)
+        self.frames += 1
+
+    def draw(self, t: float, image: np.ndarray, obb: OBB | None, truth: OBB | None) -> np.ndarray:
+        """The video's frame of the image captured at ``t`` s: a drawn copy, scaled to ``max_width``."""
         img = image.copy()
         if obb is not None:
             self._path_px.append(obb.center)
@@ -62,15 +75,19 @@ class ServoVideo:
             text += "   no detection"
         cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3, cv2.LINE_AA)
         cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)
-        if self._writer is None:
-            self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._writer = cv2.VideoWriter(str(self.path), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (img.shape[1], img.shape[0]))
-            if not self._writer.isOpened():
-                raise ConfigError(f"--video: cannot write {self.path} (OpenCV VideoWriter, mp4v)")
-        self._writer.write(img)
-        self.frames += 1
+        return img
+
+    def _open(self, width: int, height: int) -> cv2.VideoWriter:
+        """The writer of the video's temporary file (:func:`~ravs_joint.outdir.partial_path`)."""
+        self.path.parent.mkdir(parents=True, exist_ok=True)
+        writer = cv2.VideoWriter(str(partial_path(self.path)), cv2.VideoWriter_fourcc(*"mp4v"), self.fps, (width, height))
+        if not writer.isOpened():
+            raise ConfigError(f"--video: cannot write {self.path} (OpenCV VideoWriter, mp4v)")
+        return writer
 
     def close(self) -> None:
+        """Finish the file (its index written: it plays) and move it onto ``path``; again: nothing."""
         if self._writer is not None:
             self._writer.release()
             self._writer = None
+            os.replace(partial_path(self.path), self.path)
