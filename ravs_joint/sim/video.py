@@ -17,6 +17,27 @@ from ..perception.obb import OBB
 from ..servo import image_errors
 
 
+#: The caption's font, scale and colours (BGR): white text on a dark grey box.
+CAPTION_FONT, CAPTION_SCALE = cv2.FONT_HERSHEY_SIMPLEX, 0.6
+CAPTION_TEXT, CAPTION_BOX = (255, 255, 255), (32, 32, 32)
+
+
+def draw_caption(img: np.ndarray, text: str, org: tuple[int, int] = (10, 22), pad: int = 4) -> tuple[int, int, int, int]:
+    """Draw ``text`` with its baseline's left end at ``org`` (px) on a filled box ``pad`` px wider
+    than the text's extent (``cv2.getTextSize``) on each side, in place; returns the box
+    ``(x0, y0, x1, y1)``, corners included.
+
+    The text is drawn once, in one thickness: a shadow drawn thicker does not match the text's
+    glyph widths under every OpenCV version (OpenCV 5 spaces a thicker text wider).
+    """
+    (w, h), baseline = cv2.getTextSize(text, CAPTION_FONT, CAPTION_SCALE, 1)
+    x, y = org
+    box = (max(0, x - pad), max(0, y - h - pad), min(img.shape[1] - 1, x + w + pad), min(img.shape[0] - 1, y + baseline + pad))
+    cv2.rectangle(img, box[:2], box[2:], CAPTION_BOX, cv2.FILLED)
+    cv2.putText(img, text, org, CAPTION_FONT, CAPTION_SCALE, CAPTION_TEXT, 1, cv2.LINE_AA)
+    return box
+
+
 class ServoVideo:
     """Writes one frame per camera image (``frame``, or ``on_frame`` as the loop's observer), then ``close()``.
 
@@ -73,8 +94,7 @@ class ServoVideo:
             text += f"   true error {np.hypot(*e.r):7.2f} px  {np.rad2deg(-e.e_phi):+6.2f} deg"
         if obb is None:
             text += "   no detection"
-        cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (0, 0, 0), 3, cv2.LINE_AA)
-        cv2.putText(img, text, (10, 22), cv2.FONT_HERSHEY_SIMPLEX, 0.6, (255, 255, 255), 1, cv2.LINE_AA)
+        draw_caption(img, text)
         return img
 
     def _open(self, width: int, height: int) -> cv2.VideoWriter:
