@@ -8,6 +8,7 @@ from typing import Any
 
 from .. import __version__
 from ..config import available
+from ..sim.faults import FORMS
 from ..sim.records import RECORD_BUDGET, max_duration, size_text
 
 EXIT_OK, EXIT_INTERNAL, EXIT_INPUT = 0, 1, 2
@@ -53,6 +54,10 @@ def run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any resolved configuration value by its dotted run.json key")
+    p.add_argument("--fault", action="append", default=[], metavar="SPEC",
+                   help="inject a fault, repeatable: " + ", ".join(FORMS) + " (T0, DUR, TAU in s; P a fraction 0-1; "
+                        "PX pixels along the image x; MS the std of an extra per-frame delay in ms); "
+                        "recorded in run.json's faults")
 
 
 def robot_kwargs(a: argparse.Namespace) -> dict[str, Any]:
@@ -64,7 +69,8 @@ def robot_kwargs(a: argparse.Namespace) -> dict[str, Any]:
 def run_kwargs(a: argparse.Namespace) -> dict[str, Any]:
     """The robot and run options of a parsed command line, as ``resolve_config`` takes them."""
     return dict(robot_kwargs(a), camera=a.camera, task=a.task, scene=a.scene, initial=a.initial, index=a.index,
-                planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed, overrides=a.overrides)
+                planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed, overrides=a.overrides,
+                faults=a.fault)
 
 
 def speed_args(bsub: Any) -> None:

@@ -84,7 +84,7 @@ def run_loop(core: ServoCore, driver: RobotDriver, source: FrameSource, detector
             seconds.append(clock() - w0)
             if on_frame is not None:
                 on_frame(frame, obb)
-            pending.append((frame.t_capture + latency, frame.t_capture, obb))
+            pending.append((max(pending[-1][0] if pending else 0.0, frame.t_capture + latency + frame.delay), frame.t_capture, obb))
         while pending and pending[0][0] <= t + TICK_EPS:
             _, t_capture, obb = pending.popleft()
             core.on_detection(t_capture, t, state.q, state.qd, obb)

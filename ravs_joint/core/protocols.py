@@ -60,11 +60,14 @@ class Frame:
         image: BGR uint8 (H, W, 3) pixels, or None when the source gives none (a simulated
             world feeding a detector that needs no pixels).
         truth: the target's true oriented box (px) when the world knows it (simulation), else None.
+        delay: extra seconds from capture to landing beyond the loop's latency (≥ 0; a simulated
+            latency jitter); landings keep the capture order.
     """
 
     t_capture: float
     image: np.ndarray | None = None
     truth: OBB | None = None
+    delay: float = 0.0
 
 
 @runtime_checkable

@@ -1,8 +1,11 @@
 """The parts of one simulated run, built from its checked specs.
 
 :func:`build` makes the robot model, the scene placed from the robot's home camera pose, the
-detector, the renderer when the detector needs images, the planner and the servo core. It is the
-only place that turns specs into objects; each part receives what it needs and reads no file.
+detector, the renderer when the detector needs images, the planner and the servo core, and the
+injected faults (:mod:`.faults`): a ``near-limit`` or ``near-singular`` home (:mod:`.fault_home`),
+the detector wrapped for ``nan`` and ``outlier``, and the world's hooks for the frame, scene and
+robot faults (:mod:`.fault_world`). It is the only place that turns specs into objects; each part
+receives what it needs and reads no file.
 """
 
 from __future__ import annotations
@@ -21,6 +24,9 @@ from ..planning import ImageGoal, ServoFrontEnd, ServoParams, make_planner
 from ..robot import RobotModel
 from ..servo.vicinity import LoopDelay, auto_vicinity_px, auto_vicinity_rad
 from .clutter import layout
+from .fault_home import near_limit_home, near_singular_home
+from .fault_world import FaultHooks, SceneTimeline, faulty_detector
+from .faults import Jump, NearLimit, NearSingular
 from .loop import World
 from .records import check_duration
 from .render import Appearance, Renderer, target_sprite
@@ -37,7 +43,8 @@ class Built:
         robot: the robot model.
         world: robot, camera, scene, controller period, tracking, renderer.
         core: the servo core.
-        detector: the detector.
+        detector: the detector (wrapped by :class:`~.fault_world.FaultyDetector` for ``nan`` and
+            ``outlier`` faults).
         timing: duration and latency.
     """
 
@@ -71,7 +78,7 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
         ConfigError: a value that only the built parts can judge (a duration whose records do not
             fit for this robot, the object outside the image).
     """
-    robot = robot or RobotModel.from_config(spec.robot.config)
+    robot = fault_start(spec, robot or RobotModel.from_config(spec.robot.config))
     check_duration(spec.sim.duration, spec.sim.T_R, robot.nv)
     camera, task, ini = spec.camera, spec.task, spec.initial
     target_px = spec.target_px
@@ -82,7 +89,8 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     if scene.truth_obb(home, camera) is None:
         raise ConfigError(f"initial error {ini.dx_mm:.1f},{ini.dy_mm:.1f} mm puts the object outside the {camera.name} image")
     det = spec.detector
-    detector = load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **det.settings)
+    detector = faulty_detector(load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **det.settings),
+                               spec.faults, camera, spec.seed)
     renderer = scene_renderer(spec, scene, home) if (detector.needs_image or render) else None
     goal = ImageGoal(camera.fx, camera.fy, camera.cx, camera.cy, spec.working_distance, tuple(target_px),
                      task.phi_target, task.symmetry_period)
@@ -90,8 +98,24 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     history = StateHistory(interpolate=lambda q0, q1, s: robot.integrate(q0, robot.difference(q0, q1) * s))
     core = ServoCore(planner, ServoFrontEnd(resolved_servo(spec)), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period),
                      history)
-    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer)
+    hooks = None
+    if spec.faults:
+        timeline = SceneTimeline.of(scene, renderer, spec.faults.of(Jump), camera, spec.working_distance, spec.sim.T_R)
+        hooks = FaultHooks(spec.faults, timeline, spec.seed)
+    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer, hooks)
     return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
+
+
+def fault_start(spec: RunSpec, robot: RobotModel) -> RobotModel:
+    """``robot`` with the home a ``near-limit`` or ``near-singular`` fault asks for (the run starts
+    there and the scene is placed from it; run.json's ``robot_info.home_q`` records it), else itself."""
+    if spec.faults.first(NearLimit) is not None:
+        home = near_limit_home(robot)
+    elif spec.faults.first(NearSingular) is not None:
+        home = near_singular_home(robot)
+    else:
+        return robot
+    return RobotModel.from_config({**spec.robot.config, "home_q": [float(a) for a in home]})
 
 
 def resolved_servo(spec: RunSpec) -> ServoParams:

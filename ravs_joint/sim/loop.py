@@ -21,6 +21,7 @@ from ..core.protocols import RobotState
 from ..perception.obb import OBB
 from ..planning.status import EventLog
 from ..robot import RobotModel
+from .fault_world import FaultHooks
 from .frames import SceneFrames
 from .render import Renderer
 from .robot import CameraOnRobot, SimulatedRobot, Tracking
@@ -38,6 +39,8 @@ class World:
         T_R: controller period (s).
         tracking: how the simulated robot follows its commands.
         renderer: draws the camera's images; None when the detector needs none.
+        faults: the injected faults (:mod:`.fault_world`): they wrap the robot and the frames and
+            judge the errors against the object's pose over time; None without faults.
     """
 
     robot: RobotModel
@@ -46,6 +49,7 @@ class World:
     T_R: float
     tracking: Tracking = Tracking()
     renderer: Renderer | None = None
+    faults: FaultHooks | None = None
 
 
 @dataclass
@@ -91,7 +95,7 @@ class _Recorder:
         self._seen: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 
     def tick(self, state: RobotState, qd: np.ndarray) -> None:
-        self._seen.append((state.q, qd, self.sim.angles))
+        self._seen.append((self.sim.q, qd, self.sim.angles))   # the true q (a stalled driver reports a stale one)
 
     def finish(self) -> None:
         """The arrays ``angles`` (K, nv), ``R`` (K, 3, 3), ``p`` (K, 3), ``twist`` (K, 6) of the ticks seen."""
@@ -126,11 +130,12 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
     sim = SimulatedRobot(world.robot, world.T_R, world.tracking)
     if source is None:
         source = SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
+    driver, source = (sim, source) if world.faults is None else world.faults.attach(sim, source)
     rec = _Recorder(sim, int(round(timing.duration / world.T_R)) + 1)
-    out = run_loop(core, sim, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick)
+    out = run_loop(core, driver, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick)
     rec.finish()
     target = np.asarray(core.target.target_px, dtype=float)
-    err = world.scene.errors(rec.R, rec.p, world.camera, target, core.target.phi_target)
+    err = (world.scene if world.faults is None else world.faults).errors(rec.R, rec.p, world.camera, target, core.target.phi_target)
     det_t = np.asarray([t for t, _ in core.detections])
     det_obb = np.asarray([o.as_array() if o is not None else np.full(6, np.nan) for _, o in core.detections]).reshape(-1, 6)
     return LoopResult(out.t, rec.angles, out.qd_cmd, rec.twist, err, det_t, det_obb, core.events,

@@ -1,7 +1,8 @@
 """From command-line style arguments to the resolved configuration of one run.
 
 The resolved configuration is one nested mapping with the sections ``robot``, ``camera``,
-``task``, ``scene``, ``initial``, ``servo``, ``planner``, ``detector``, ``sim``, ``run``: the packaged
+``task``, ``scene``, ``initial``, ``servo``, ``planner``, ``detector``, ``sim``, ``run`` (and ``faults``,
+the list of ``--fault`` specs, when any is given: fault-free runs keep their digests): the packaged
 defaults (``configs/planner/default.yaml``), the named robot, camera and task files, the
 arguments, then the ``--set KEY=VALUE`` overrides by dotted key. It is printed whole at the top of
 run.json; :class:`~ravs_joint.sim.spec.RunSpec` checks it.
@@ -17,6 +18,7 @@ from ..config import apply_overrides, check_keys, deep_merge, load_named, load_y
 from ..errors import ConfigError
 from ..initial import parse_initial
 from ..servo.task import TASK_KEYS
+from .faults import parse_faults
 from .spec import SCENES
 
 _ROBOT_KEYS = {"name", "description", "urdf", "ee_frame", "lock", "camera_mount", "home_q", "T_R", "joints",
@@ -89,8 +91,10 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
                    home_q: str | None = None, camera_mount: str | None = None, limits: str | None = None,
                    lock: str | None = None, camera: str = "d435", task: str = "dsub", scene: str = "normal",
                    initial: str = "large", index: int = 0, planner: str | None = None, detector: str | None = None,
-                   duration: float | None = None, seed: int | None = None, overrides: Sequence[str] = ()) -> dict[str, Any]:
-    """The full configuration of one run, from command-line style arguments.
+                   duration: float | None = None, seed: int | None = None, overrides: Sequence[str] = (),
+                   faults: Sequence[str] | None = None) -> dict[str, Any]:
+    """The full configuration of one run, from command-line style arguments (``faults``: the
+    ``--fault`` specs, :mod:`.faults`).
 
     Raises:
         ConfigError: any input problem, named.
@@ -120,6 +124,9 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
         cfg["sim"]["duration"] = float(duration)
     if seed is not None:
         cfg["run"]["seed"] = int(seed)
+    if faults:
+        cfg["faults"] = [str(f) for f in faults]
+        parse_faults(cfg["faults"])          # a bad spec is refused with the other arguments
     cfg = apply_overrides(cfg, overrides)
     if cfg["sim"]["T_R"] is None:  # after the overrides, so --set robot.T_R=... is followed
         cfg["sim"]["T_R"] = cfg["robot"].get("T_R", base["robot_defaults"]["T_R"])

@@ -11,7 +11,7 @@ from __future__ import annotations
 import copy
 import hashlib
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, Mapping
 
 import numpy as np
@@ -23,6 +23,7 @@ from ..perception import DETECTORS
 from ..planning import PlannerSpec, ServoParams, cartesian_limits_from_config
 from ..servo.mapping import CartesianLimits
 from ..servo.task import TaskSpec
+from .faults import Faults, Lag, parse_faults
 from .robot import Tracking
 
 SCENES = ("normal", "clutter")
@@ -140,6 +141,8 @@ class RunSpec:
         config: the resolved configuration as given (the mapping run.json starts from).
         seed: the run's noise seed (:func:`run_seed`).
         exposure: the camera's exposure for motion blur (s): the camera config's, else the scene's.
+        faults: the injected faults (the optional top-level ``faults``, a list of ``--fault`` specs,
+            :mod:`.faults`); a ``lag`` fault sets ``sim.lag_tau``.
     """
 
     config: Mapping[str, Any]
@@ -155,6 +158,7 @@ class RunSpec:
     run: RunCriteria
     seed: int
     exposure: float
+    faults: Faults = Faults()
 
     @property
     def target_px(self) -> np.ndarray:
@@ -176,14 +180,19 @@ class RunSpec:
         for section in SECTIONS:
             mapping(cfg.get(section), section)
         camera = Camera.from_config(cfg["camera"], "camera")
+        faults = parse_faults(cfg.get("faults"))
+        sim = SimSpec.from_config(cfg["sim"], camera.fps)
+        lag = faults.first(Lag)
+        if lag is not None:
+            sim = replace(sim, tracking=replace(sim.tracking, lag_tau=lag.tau))
         robot = cfg["robot"]
         spec = cls(copy.deepcopy(dict(cfg)), RobotSpec(str(robot.get("name")), copy.deepcopy(dict(robot)),
                                                        cartesian_limits_from_config(robot.get("cartesian"))),
                    camera, TaskSpec.from_config(cfg["task"]), SceneSpec.from_config(cfg["scene"]),
                    InitialSpec.from_config(cfg["initial"]), ServoParams.from_config(cfg["servo"]),
                    PlannerSpec.from_config(cfg["planner"]), DetectorSpec.from_config(cfg["detector"]),
-                   SimSpec.from_config(cfg["sim"], camera.fps), RunCriteria.from_config(cfg["run"]), run_seed(cfg),
-                   non_negative(cfg["camera"].get("exposure", cfg["scene"].get("exposure", 0.004)), "camera.exposure"))
+                   sim, RunCriteria.from_config(cfg["run"]), run_seed(cfg),
+                   non_negative(cfg["camera"].get("exposure", cfg["scene"].get("exposure", 0.004)), "camera.exposure"), faults)
         spec.task.distance(camera.name)   # a distance for this camera, or a clear error now
         return spec
 
