@@ -158,6 +158,9 @@ class ReplanInput:
         t_capture: when the frame was captured (s), ``t − t_capture`` its latency.
         q_capture: the configuration (nq,) at ``t_capture``, from the states the core has seen
             (None when it has none that old): where the camera was when it took the frame.
+        stop: bring the arm to rest within its limits and keep it there until the next re-plan
+            (the core's detection timeout): every joint-velocity target zero, the held height and
+            tilt included (``r_nf`` and ``phi_nf`` are zero and ``detection`` None as well).
     """
 
     t: float
@@ -168,6 +171,7 @@ class ReplanInput:
     detection: Any = None
     t_capture: float | None = None
     q_capture: np.ndarray | None = None
+    stop: bool = False
 
 
 @dataclass

@@ -19,7 +19,7 @@ from ..robot import RobotModel
 from ..servo import Quintic, map_targets
 from ..servo.mapping import CartesianLimits
 from .base import DiffIKParams, ReplanInput, ReplanResult
-from .diffik import camera_twist_to_joints, singularity_status
+from .diffik import camera_twist_to_joints, singularity_status, stopped_command
 
 
 class CartesianPlanner:
@@ -45,15 +45,19 @@ class CartesianPlanner:
         self._samples = np.zeros((self.K, 3))
         self._t0 = 0.0
         self._reference = None
+        self._stop = False
 
     def start(self, q: np.ndarray) -> None:
         self._start = np.zeros((3, 3))
         self._samples = np.zeros((self.K, 3))
         self._t0 = 0.0
         self._reference = self.robot.camera_pose(q)
+        self._stop = False
 
     def replan(self, inp: ReplanInput) -> ReplanResult:
-        """New segment at ``inp.t`` (s) toward the targets of ``inp.r_nf``, ``inp.phi_nf`` (the raw detection unused)."""
+        """New segment at ``inp.t`` (s) toward the targets of ``inp.r_nf``, ``inp.phi_nf`` (the raw detection
+        unused); ``inp.stop`` (zero targets): once the twist is zero, the held DoF's decaying command ends at zero."""
+        self._stop = inp.stop
         c = self.cartesian
         tg = map_targets(inp.r_nf, inp.phi_nf, c)
         target = np.array([[tg.v[0], tg.v[1], tg.w], [tg.v_dot[0], tg.v_dot[1], tg.w_dot],
@@ -71,4 +75,5 @@ class CartesianPlanner:
 
     def command(self, t: float, q: np.ndarray) -> np.ndarray:
         s = self.twist(t)
-        return camera_twist_to_joints(self.robot, self.diffik, self._reference, q, -s[:2], -float(s[2]))
+        qd = camera_twist_to_joints(self.robot, self.diffik, self._reference, q, -s[:2], -float(s[2]))
+        return stopped_command(qd, self.robot.limits.velocity) if self._stop and not s.any() else qd

@@ -269,6 +269,17 @@ def camera_twist_to_joints(robot: RobotModel, diffik: DiffIKParams, reference: p
     return inv.pinv @ V
 
 
+#: Stopped (the core's detection timeout), a command below this share of every joint's speed limit
+#: is zero: the held height and tilt corrections decay toward zero but never reach it.
+STOP_FLOOR = 1e-6
+
+
+def stopped_command(qd: np.ndarray, v_max: np.ndarray) -> np.ndarray:
+    """``qd`` (nv,) rad/s, or exact zeros once every joint is below :data:`STOP_FLOOR` of its speed
+    limit ``v_max`` (nv,) rad/s (a step of at most 1e-6 of it: far inside the acceleration and jerk limits)."""
+    return np.zeros_like(qd) if bool(np.all(np.abs(qd) <= STOP_FLOOR * v_max)) else qd
+
+
 def singularity_status(robot: RobotModel, q: np.ndarray, epsilon: float) -> tuple[set, dict]:
     """``({SINGULARITY}, detail)`` when the camera Jacobian's σ_min at ``q`` is below ``epsilon``
     (the pseudo-inverse is damped there), else ``(set(), {})``."""

@@ -86,6 +86,13 @@ class ServoFrontEnd:
         self._resting = False
         self._seen: deque = deque(maxlen=REST_WINDOW * params.N)    # raw (r_x px, r_y px, e_φ rad) at rest
 
+    def reset(self) -> None:
+        """Start afresh, as at the session's start: the average from zeros, no rest (after a
+        detection timeout, the errors seen before it are stale)."""
+        self._mavg = MovingAverage(self.params.N, 3)
+        self._resting = False
+        self._seen.clear()
+
     def update(self, error: ServoError | None) -> FrontEndOutput:
         """Push one detection's error (None when the target was not seen)."""
         p = self.params

@@ -32,7 +32,7 @@ from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
 from ..transforms import wrap_angle
 from .base import DiffIKParams, IBVSParams, ReplanInput, ReplanResult
-from .diffik import camera_twist_to_joints, singularity_status
+from .diffik import camera_twist_to_joints, singularity_status, stopped_command
 
 #: Columns of the point interaction matrix kept by the planner: v_x, v_y, ω_z.
 SERVOED = (0, 1, 5)
@@ -169,11 +169,13 @@ class IBVSPlanner:
         self.period = float(goal.period)
         self._twist = np.zeros(3)
         self._reference = None
+        self._stop = False
 
     def start(self, q: np.ndarray) -> None:
         """Begin at rest at configuration ``q`` (nq,); its camera height and tilt are held."""
         self._twist = np.zeros(3)
         self._reference = self.robot.camera_pose(q)
+        self._stop = False
 
     def twist_for(self, detection: OBB | None) -> np.ndarray:
         """Saturated servoed twist (3,) ``(v_x, v_y, ω_z)`` for one detection (zero when None)."""
@@ -185,13 +187,16 @@ class IBVSPlanner:
         return saturate(twist, self.cartesian.v_max, self.cartesian.w_max)
 
     def replan(self, inp: ReplanInput) -> ReplanResult:
-        """New twist from ``inp.detection`` (the filtered ``r_nf``, ``phi_nf`` are not used)."""
-        self._twist = self.twist_for(inp.detection)
+        """New twist from ``inp.detection`` (the filtered ``r_nf``, ``phi_nf`` are not used); with
+        ``inp.stop`` zero, and the held DoF's decaying command ends at zero."""
+        self._twist = np.zeros(3) if inp.stop else self.twist_for(inp.detection)
+        self._stop = inp.stop
         return ReplanResult(*singularity_status(self.robot, inp.q, self.diffik.epsilon))
 
     def command(self, t: float, q: np.ndarray) -> np.ndarray:
         """Joint velocities (nv,) rad/s to send at tick time ``t`` (s): the held twist mapped at ``q``."""
-        return camera_twist_to_joints(self.robot, self.diffik, self._reference, q, self._twist[:2], float(self._twist[2]))
+        qd = camera_twist_to_joints(self.robot, self.diffik, self._reference, q, self._twist[:2], float(self._twist[2]))
+        return stopped_command(qd, self.robot.limits.velocity) if self._stop else qd
 
 
 __all__ = ["IBVSPlanner", "adaptive_gain", "corner_features", "ibvs_twist", "normalized_points", "obb_corners",

@@ -180,13 +180,16 @@ class JointPlanner:
 
     def replan(self, inp: ReplanInput) -> ReplanResult:
         """Start a new segment at ``inp.t`` (s) from configuration ``inp.q`` (nq,), continuing from
-        the exact state of the segment being left (the measured ``inp.qd`` is not used)."""
+        the exact state of the segment being left (the measured ``inp.qd`` is not used); with
+        ``inp.stop`` toward zero joint velocities."""
         angles = self._angles(inp.q)
         self._now = inp.t
         tau = inp.t - self._t0
         start = self.guard.start_state(self._segment, tau)
         moving = start[1:] if (start[1].any() or start[2].any()) else None     # an acceleration or jerk under way
         target, statuses, details = self.joint_targets(inp.q, inp.r_nf, inp.phi_nf, angles, moving)
+        if inp.stop:     # to rest: the held corrections too (a target held to the next re-plan would drift)
+            target = np.zeros_like(target)
         result = self.guard.plan(angles, self._segment, tau, target, start)
         if result.target is not None and (moving is not None or Status.FALLBACK_RUCKIG in result.statuses):
             result = self._camera_speed_on_the_way(angles, tau, start, result)

@@ -102,8 +102,12 @@ class JointPositionPlanner:
 
     # ------------------------------------------------------------------ re-plan
     def replan(self, inp: ReplanInput) -> ReplanResult:
-        """Update the goal from ``inp.detection`` seen at ``inp.q_capture`` and re-plan if it moved."""
+        """Update the goal from ``inp.detection`` seen at ``inp.q_capture`` and re-plan if it moved;
+        with ``inp.stop``, brake to rest instead (the goals are kept for when detections resume)."""
         out = ReplanResult()
+        if inp.stop:
+            self._brake(inp.t, out)
+            return out
         now = self.robot.camera_pose(inp.q)
         if inp.detection is not None:
             self._add_goal(inp, now)
@@ -124,6 +128,17 @@ class JointPositionPlanner:
                 return out
         self._plan(inp, position, psi, out)
         return out
+
+    def _brake(self, t: float, out: ReplanResult) -> None:
+        """Stop the trajectory being followed at ``t`` (s), time optimally per joint within its limits."""
+        _, v0, a0, _ = self._segment.state(t - self._t0)
+        self._planned, self._t_end = None, t      # the next detection plans anew from the brake's state
+        brake = self._stopper.brake(v0, a0) if (v0.any() or a0.any()) else RestSegment(self.robot.nv)
+        if brake is None:
+            out.statuses.add(Status.PLAN_FAILED)
+            out.details[Status.PLAN_FAILED] = "Ruckig could not plan the stop: the trajectory being followed continues"
+        else:
+            self._segment, self._t0 = RuckigSegment(brake.trajectory, to_rest=True) if isinstance(brake, RuckigSegment) else brake, t
 
     def _arrived_off(self, t: float, pose: pin.SE3, tol_p: float, tol_psi: float) -> bool:
         """True once the arm has arrived (at time ``t``, s) and the camera, at ``pose``, is not where

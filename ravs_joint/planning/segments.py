@@ -138,16 +138,24 @@ class RuckigSegment:
 
     Its jerk is reported as 0: Ruckig's binding gives position, velocity and acceleration, and a
     following quintic may start from any jerk (the limits bound |jerk|, not its rate of change).
+    ``to_rest``: a stop, whose velocity and acceleration after its duration are exactly zero (not
+    Ruckig's round-off, 1e-17 rad/s, which an arm told to stop would follow).
     """
 
     trajectory: Trajectory
+    to_rest: bool = False
 
     def state(self, tau: float):
         p, v, a = self.trajectory.at_time(float(tau))
         v = np.asarray(v)
+        if self.to_rest and tau >= self.trajectory.duration:
+            v = np.zeros_like(v)
+            a = v
         return np.asarray(p), v, np.asarray(a), np.zeros_like(v)
 
     def velocity(self, tau: float) -> np.ndarray:
+        if self.to_rest and tau >= self.trajectory.duration:
+            return np.zeros(self.trajectory.degrees_of_freedom)
         return np.asarray(self.trajectory.at_time(float(tau))[1])
 
     def states(self, taus: np.ndarray):

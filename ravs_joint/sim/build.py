@@ -14,6 +14,7 @@ from typing import Any
 import numpy as np
 
 from ..core import ImageTarget, LoopTiming, ServoCore
+from ..core.gate import DetectionGate, TaskView
 from ..core.servo import StateHistory
 from ..errors import ConfigError
 from ..perception import load_detector
@@ -89,7 +90,7 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     planner = make_planner(spec.planner, robot.with_own_data(), spec.robot.cartesian, spec.sim.T_R, camera.T_D, goal)
     history = StateHistory(interpolate=lambda q0, q1, s: robot.integrate(q0, robot.difference(q0, q1) * s))
     core = ServoCore(planner, ServoFrontEnd(resolved_servo(spec)), ImageTarget(tuple(target_px), task.phi_target, task.symmetry_period),
-                     history)
+                     history, DetectionGate(det.gate, TaskView.of(camera, task, spec.working_distance, spec.robot.cartesian)))
     world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer)
     return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
 

@@ -23,6 +23,7 @@ from ruckig import InputParameter, Result, Ruckig, Trajectory
 from .. import __version__
 from ..core.loop import TICK_EPS
 from ..planning.limits import LimitRatios, limit_ratios, twist_limit_ratios
+from ..planning.status import why_not_converged
 from ..servo.mapping import CartesianLimits
 from .build import Built
 from .loop import LoopResult
@@ -136,11 +137,34 @@ def converged(res: LoopResult, settle_window: float, converged_mm: float, conver
     return bool(np.all(pos_mm <= converged_mm) and np.all(np.abs(np.rad2deg(err[window, 2])) <= converged_deg))
 
 
+def motion(t: np.ndarray, qd_cmd: np.ndarray) -> dict[str, Any]:
+    """Whether the arm was ever commanded to move, and when it came to rest for good.
+
+    Args:
+        t: tick times (K,), s.
+        qd_cmd: the commands (K, nv), rad/s.
+
+    Returns:
+        ``{"moved": bool, "t_stopped": s or None}``: ``moved`` when any command is not exactly zero;
+        ``t_stopped`` the first tick from which every command to the end is exactly zero, None
+        when the arm never moved or still moves at the end.
+    """
+    still = ~np.any(np.asarray(qd_cmd) != 0.0, axis=1)
+    moving = np.flatnonzero(~still)
+    if not moving.size:
+        return {"moved": False, "t_stopped": None}
+    last = int(moving[-1])
+    return {"moved": True, "t_stopped": float(t[last + 1]) if last + 1 < len(t) else None}
+
+
 def summarize(built: Built, res: LoopResult) -> dict[str, Any]:
     """The results part of run.json.
 
     ``t_bound_parts`` holds the parts of ``t_bound`` (:func:`time_bound`); ``t_bound_phi`` is the
-    landing plus the rotation part alone, kept for continuity with older run files.
+    landing plus the rotation part alone, kept for continuity with older run files. ``motion``
+    says whether the arm moved and when it stopped (:func:`motion`); a run that did not converge
+    says why in ``why_not_converged`` (:func:`~ravs_joint.planning.status.why_not_converged`: the
+    dominant status, after "never moved" or "stopped at T s"), None for one that did.
     """
     spec, robot = built.spec, built.robot
     lim = robot.limits
@@ -155,6 +179,10 @@ def summarize(built: Built, res: LoopResult) -> dict[str, Any]:
                                 err[0, 2], cart, res.q[-1] - res.q[0], lim.velocity, lim.acceleration, lim.jerk,
                                 lim.names)
     secs = res.detector_seconds
+    done = converged(res, crit.settle_window, crit.converged_mm, crit.converged_deg)
+    moves = motion(res.t, res.qd_cmd)
+    why = None if done else why_not_converged(res.events.counts, res.events.events, spec.sim.duration, t_bound,
+                                              moved=moves["moved"], stopped_at=moves["t_stopped"])
     return {
         "final_error": {"dx_mm": float(final[0] * 1e3), "dy_mm": float(final[1] * 1e3),
                         "dphi_deg": float(np.rad2deg(final[2])), "px": float(final[3])},
@@ -164,7 +192,9 @@ def summarize(built: Built, res: LoopResult) -> dict[str, Any]:
         "t_bound": t_bound,
         "t_bound_phi": parts["latency"] + parts["rotation"],
         "t_bound_parts": parts,
-        "converged": converged(res, crit.settle_window, crit.converged_mm, crit.converged_deg),
+        "converged": done,
+        "why_not_converged": why,
+        "motion": moves,
         "limit_ratios": ratios.as_dict(),
         "limit_ratios_per_joint": {"velocity": ratios.velocity_per_joint.tolist(),
                                    "acceleration": ratios.acceleration_per_joint.tolist(),

@@ -18,6 +18,7 @@ import numpy as np
 
 from ..camera import Camera
 from ..config import Params, at_least, check_keys, integer, mapping, non_negative, number, param, positive
+from ..core.gate import GateParams
 from ..errors import ConfigError
 from ..perception import DETECTORS
 from ..planning import PlannerSpec, ServoParams, cartesian_limits_from_config
@@ -67,16 +68,18 @@ class InitialSpec:
 @dataclass(frozen=True)
 class DetectorSpec:
     """Section ``detector``: ``kind``, ``latency`` (s, capture to landing), ``weights`` (cnn file or
-    None for the task's shipped ones) and the kind's own settings (checked by the detector)."""
+    None for the task's shipped ones), the kind's own settings (checked by the detector) and the
+    ``gate`` every detection passes before the servo takes it (:mod:`ravs_joint.core.gate`)."""
 
     kind: str
     latency: float
     weights: str | None
     settings: Mapping[str, Any]
+    gate: GateParams = GateParams()
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], where: str = "detector") -> "DetectorSpec":
-        check_keys(mapping(cfg, where), {"kind", "latency", "weights", *DETECTORS}, where)
+        check_keys(mapping(cfg, where), {"kind", "latency", "weights", "gate", *DETECTORS}, where)
         kind = cfg.get("kind")
         if kind not in DETECTORS:
             raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTORS)})")
@@ -84,7 +87,8 @@ class DetectorSpec:
         if weights is not None and not isinstance(weights, str):
             raise ConfigError(f"{where}.weights: expected a file name or null, got {weights!r}")
         settings = dict(mapping(cfg.get(kind) or {}, f"{where}.{kind}"))
-        return cls(str(kind), non_negative(cfg.get("latency", 0.0), f"{where}.latency"), weights, settings)
+        return cls(str(kind), non_negative(cfg.get("latency", 0.0), f"{where}.latency"), weights, settings,
+                   GateParams.from_config(cfg.get("gate"), f"{where}.gate"))
 
 
 @dataclass(frozen=True)

@@ -67,6 +67,15 @@ detector:
     noise_px: 0.3       # px, centre noise sigma per axis
     noise_angle: 0.0034906585   # rad (0.2 deg), angle noise sigma
     dropout: 0.0        # probability of a frame without detection
+  gate:                 # every detection is tested before the filter; a rejected one counts as missing (DETECTION_REJECTED)
+    timeout: 0.25       # s without an accepted detection: the arm brakes to rest within its limits (DETECTION_TIMEOUT)
+                        # and the track is stale (the next box is taken where two boxes in a row agree)
+    lost_after: 2.0     # s without an accepted detection: the target is lost for good (TARGET_LOST), the arm at rest
+    size_ratio: 2.0     # long side within this factor of the object's at the working distance (task object_size, camera fx, fy)
+    track_size_ratio: 1.5   # ...and within this factor of the median long side of the recent track
+    aspect_ratio: 1.5   # long/short side within this factor of the task's object_size ratio
+    jump_margin_px: 20.0    # px: the centre may move at most this beyond what the camera at v_max, w_max moves it since the last accepted box
+    track_window: 10    # accepted boxes whose median long side is the track's size
 
 sim:
   duration: 20.0        # s, length of a run (paper: 20 s)
