@@ -28,7 +28,7 @@ from ..servo.mapping import CartesianLimits
 from .base import DiffIKParams, GuardParams, ReplanInput, ReplanResult
 from .diffik import DampedSolver, held_parts, joint_limit_gradient
 from .guard import LimitGuard
-from .segments import RestSegment, Segment
+from .segments import RestSegment, RuckigSegment, Segment
 from .status import Status
 
 
@@ -195,6 +195,8 @@ class JointPlanner:
             result = self._camera_speed_on_the_way(angles, tau, start, result)
         statuses |= result.statuses
         details.update(result.details)
+        if inp.stop and isinstance(result.segment, RuckigSegment):     # at rest exactly once it ends
+            result.segment = RuckigSegment(result.segment.trajectory, to_rest=True)
         if Status.PLAN_FAILED not in result.statuses:
             self._segment, self._t0 = result.segment, inp.t
         return ReplanResult(statuses, details, result.ruckig_result)
