@@ -30,7 +30,6 @@ def _interrupted(summary: dict[str, Any], duration: float, out: Path, video: boo
 
 
 def cmd_servo(a: argparse.Namespace) -> int:
-    from ..planning.status import why_not_converged
     from ..sim.outputs import VIDEO
     from ..sim.run import resolve_config, run_servo
 
@@ -46,8 +45,7 @@ def cmd_servo(a: argparse.Namespace) -> int:
         print(f"  converged {summary['converged']}  final dx {fe['dx_mm']:.4f} mm  dy {fe['dy_mm']:.4f} mm  "
               f"dphi {fe['dphi_deg']:.4f} deg  ({fe['px']:.3f} px)")
         if not summary["converged"]:
-            why = why_not_converged(summary["event_counts"], summary["events"], cfg["sim"]["duration"], summary["t_bound"])
-            print(f"  not converged: {why}")
+            print(f"  not converged: {summary['why_not_converged']}")
         print(f"  t_r {_fmt(summary['t_r'])} s  t_phi {_fmt(summary['t_phi'])} s  t_settle {_fmt(summary['t_settle'])} s  "
               f"(bound {summary['t_bound']:.3f} s, limited by {summary['t_bound_parts']['limiting']})")
         print(f"  limit ratios: velocity {lr['velocity']:.3f}  acceleration {lr['acceleration']:.3f}  jerk {lr['jerk']:.3f}  "
