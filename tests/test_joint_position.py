@@ -115,3 +115,21 @@ def test_both_limit_sets_hold_and_nothing_settles_before_the_cartesian_bound(rob
         lower = latency + max(_time_to_cover(move, c["v_max"], c["a_max"], c["j_max"]),
                               _time_to_cover(turn, c["w_max"], c["alpha_max"], c["zeta_max"]))
         assert s["t_settle"] >= lower - 1e-9, (s["t_settle"], lower)
+
+
+def test_a_target_that_moved_is_followed_and_single_outliers_are_not():
+    """The goal window averages one static target: after the object moves (20 px at 2.5 s) the
+    window starts again from the new goals, so the arm follows at once instead of as the old
+    goals age out of a 5-s window; goals of random boxes (20 %) never join it."""
+    jumped = resolve_config(robot="ur5e", planner="joint-position", detector="oracle", initial="large", index=7,
+                            duration=5.0, faults=["jump:2.5:20"])
+    s, res = run_servo(jumped)
+    assert s["converged"] and res.err[-1, 3] < 0.5, s["final_error"]
+    assert np.all(res.err[res.t > 3.5, 3] < 1.0)                       # within 1 s of the move
+    noisy = resolve_config(robot="ur5e", planner="joint-position", detector="oracle", initial="large", index=7,
+                           duration=5.0, faults=["outlier:0.2"], overrides=["detector.gate.jump_margin_px=1e6",
+                                                                            "detector.gate.size_ratio=1e6",
+                                                                            "detector.gate.aspect_ratio=1e6",
+                                                                            "detector.gate.track_size_ratio=1e6"])
+    s, res = run_servo(noisy)
+    assert s["converged"] and abs(s["final_error"]["dphi_deg"]) < 0.1 and res.err[-1, 3] < 0.5, s["final_error"]

@@ -99,6 +99,11 @@ class PositionParams(Params):
         defer_deg: likewise for its turn (deg).
         ik_iterations: Newton steps of the inverse kinematics at most.
         ik_tolerance: pose error (m, rad) at which the inverse kinematics stops.
+        moved_mm: a goal farther than this (mm) and than six spreads from the window's mean does
+            not join it: an outlier, or the target moved.
+        moved_deg: likewise for its turn (deg).
+        moved_after: that many such goals in a row, within ``moved_mm`` / ``moved_deg`` of each
+            other, say the target moved: the window starts again from them.
     """
 
     SECTION = "planner.position"
@@ -109,6 +114,9 @@ class PositionParams(Params):
     defer_deg: float = param(0.2, non_negative)
     ik_iterations: int = param(10, at_least(1))
     ik_tolerance: float = param(1e-8, positive)
+    moved_mm: float = param(2.0, positive)
+    moved_deg: float = param(1.0, positive)
+    moved_after: int = param(3, at_least(1))
 
 
 

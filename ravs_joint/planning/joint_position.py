@@ -6,7 +6,9 @@ Per detection:
    capture (the configuration the servo core kept for that time), so the goal camera pose in
    the base frame (:mod:`.position`) does not depend on how long detection took or how far the
    arm moved since. The target is static: the goals of the last ``goal_window`` detections are
-   averaged, which removes detection noise without lag.
+   averaged, which removes detection noise without lag. A goal far from their mean stays out
+   (an outlier); a few in a row at one new place mean the target moved, and the window starts
+   again from them.
 2. **Re-plan only when the goal moved** by more than ``replan_mm`` / ``replan_deg`` from the one
    being followed (a noise-aware final approach: at rest the arm stays at rest, no chatter).
 3. **Inverse kinematics** (damped Newton on the camera pose, from the current configuration)
@@ -90,6 +92,7 @@ class JointPositionPlanner:
         self.reference = self.robot.camera_pose(q)
         self.origin = self.reference.translation + self.depth * self.reference.rotation[:, 2]
         self._goals = GoalWindow(self.params.goal_window)
+        self._outside: list[tuple[np.ndarray, float]] = []     # goals in a row that stayed out of the window
         self._segment: Segment = RestSegment(self.robot.nv)
         self._t0 = 0.0
         self._start_angles = self.robot.angles_from_q(q)
@@ -161,7 +164,31 @@ class JointPositionPlanner:
         if len(self._goals):   # goals of one static target: keep the turns on one branch of the period
             ref = self._goals.last_turn
             goal = (goal[0], ref + float(np.remainder(goal[1] - ref + self.period / 2, self.period) - self.period / 2))
+            if self._moved(goal):
+                return
         self._goals.append(*goal)
+
+    def _moved(self, goal: tuple[np.ndarray, float]) -> bool:
+        """True if ``goal`` (position (3,) m, turn rad) stays out of the window: farther from its mean
+        than ``moved_mm`` / ``moved_deg`` and six spreads. ``moved_after`` such goals in a row that
+        agree with each other mean the target moved: the window then starts again from them."""
+        p = self.params
+        mean_p, mean_psi = self._goals.mean()
+        spread_p, spread_psi = self._goals.spread()
+        far_p, far_psi = max(1e-3 * p.moved_mm, 6.0 * spread_p), max(math.radians(p.moved_deg), 6.0 * spread_psi)
+        if float(np.linalg.norm(goal[0] - mean_p)) <= far_p and abs(goal[1] - mean_psi) <= far_psi:
+            self._outside.clear()
+            return False
+        first = self._outside[0] if self._outside else goal
+        if float(np.linalg.norm(goal[0] - first[0])) > 1e-3 * p.moved_mm or abs(goal[1] - first[1]) > math.radians(p.moved_deg):
+            self._outside.clear()             # not the same new place as the goals before it
+        self._outside.append(goal)
+        if len(self._outside) >= p.moved_after:
+            self._goals = GoalWindow(p.goal_window)
+            for g in self._outside:
+                self._goals.append(*g)
+            self._outside.clear()
+        return True
 
     def _plan(self, inp: ReplanInput, position: np.ndarray, psi: float, out: ReplanResult) -> None:
         q_goal, sigma_min, ok = self._inverse_kinematics(inp.q, goal_pose(position, psi, self.reference))

@@ -41,6 +41,9 @@ planner:
     defer_deg: 0.2      # deg: likewise for its turn
     ik_iterations: 10   # Newton steps of the inverse kinematics at most
     ik_tolerance: 1.0e-8   # m, rad: pose error at which the inverse kinematics stops
+    moved_mm: 2.0       # mm: a goal farther than this (and six spreads) from the window's mean does not join it...
+    moved_deg: 1.0      # deg: ...nor one whose turn is farther than this
+    moved_after: 3      # such goals in a row, agreeing with each other: the target moved, the window starts again from them
 
 scene:
   name: normal          # normal | clutter (set by --scene)
