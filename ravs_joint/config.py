@@ -9,6 +9,8 @@ only knows files and dictionaries.
 from __future__ import annotations
 
 import copy
+import os
+import stat
 from dataclasses import field
 from dataclasses import fields as dataclass_fields
 from pathlib import Path
@@ -33,7 +35,7 @@ def load_yaml(path: str | Path, what: str = "file") -> dict[str, Any]:
     """
     p = Path(path)
     refuse_folder(p, what, YAML_SUFFIXES)
-    if not p.is_file():
+    if file_kind(p, what) != "file":
         raise ConfigError(f"{what} not found: {p}")
     text = _utf8_text(p, what)
     try:
@@ -60,7 +62,7 @@ def refuse_folder(path: str | Path, what: str, suffixes: tuple[str, ...] = (),
         error: ``path`` is a folder.
     """
     p = Path(path).expanduser()
-    if not p.is_dir():
+    if file_kind(p, what, error) != "folder":
         return
     try:
         inside = sorted(f.name for f in p.iterdir() if f.is_file() and f.suffix in suffixes)[:3]
@@ -68,6 +70,32 @@ def refuse_folder(path: str | Path, what: str, suffixes: tuple[str, ...] = (),
         inside = []
     hint = f" (it holds {', '.join(inside)})" if inside else ""
     raise error(f"{what} {p} is a folder, not a file: give the path of the file itself{hint}")
+
+
+def file_kind(path: str | Path, what: str, error: type[RavsError] = ConfigError) -> str | None:
+    """``'file'``, ``'folder'`` or ``'other'`` for what is at ``path`` (``~`` expanded), None if
+    nothing is (or the path holds a NUL byte, so nothing can be).
+
+    Raises:
+        error: the system refuses the path itself (a name too long, a folder without
+            permission), naming it as ``what`` and the path (cut short if long).
+    """
+    try:
+        mode = os.stat(Path(path).expanduser()).st_mode
+    except (FileNotFoundError, NotADirectoryError, ValueError):
+        return None
+    except OSError as exc:
+        raise error(f"{what} {shown_path(path)}: the path cannot be used ({exc.strerror or exc}); give an existing path") from None
+    if stat.S_ISDIR(mode):
+        return "folder"
+    return "file" if stat.S_ISREG(mode) else "other"
+
+
+def shown_path(path: str | Path, longest: int = 100) -> str:
+    """``path`` for a message: as given, or its first 60 characters and its length if longer
+    than ``longest`` characters."""
+    s = str(path)
+    return s if len(s) <= longest else f"{s[:60]}... ({len(s)} characters)"
 
 
 def _utf8_text(path: Path, what: str = "file") -> str:
@@ -125,10 +153,10 @@ def load_named(kind: str, name_or_path: str) -> dict[str, Any]:
     """
     p = Path(name_or_path)
     singular = kind[:-1] if kind.endswith("s") else kind
-    if p.suffix in YAML_SUFFIXES or p.is_file():
+    if p.suffix in YAML_SUFFIXES or file_kind(p, f"{singular} file") == "file":
         return load_yaml(p, what=f"{singular} file")
     packaged = CONFIG_DIR / kind / f"{name_or_path}.yaml"
-    if packaged.is_file():
+    if file_kind(packaged, singular) == "file":
         return load_yaml(packaged, what=f"{kind} config")
     refuse_folder(p, f"{singular} file", YAML_SUFFIXES)
     raise ConfigError(f"unknown {singular} '{name_or_path}' (known: {', '.join(available(kind))})")
@@ -176,8 +204,19 @@ def apply_overrides(config: dict[str, Any], assignments: Iterable[str]) -> dict[
         if leaf not in node and parent not in open_maps:
             known = ", ".join(sorted(node)) if isinstance(node, dict) else ""
             raise ConfigError(f"--set {key}: unknown key (known here: {known})")
+        if len(parts) == 1:
+            _check_section_value(key, node.get(leaf))
         node[leaf] = value
     return out
+
+
+def _check_section_value(key: str, old: Any) -> None:
+    """Refuse ``--set SECTION=VALUE``, which would replace a whole section of the configuration
+    (``--set sim=nan`` or ``--set sim={}``, which loses ``sim.T_R``) rather than one of its values."""
+    if isinstance(old, dict):
+        keys = ", ".join(sorted(map(str, old)))
+        raise ConfigError(f"--set {key}: a whole section cannot be replaced; set one of its keys ({keys}), "
+                          f"e.g. --set {key}.{next(iter(old), 'KEY')}=VALUE")
 
 
 def check_keys(section: Mapping[str, Any], allowed: Iterable[str], where: str) -> None:
