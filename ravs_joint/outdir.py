@@ -10,6 +10,7 @@ from contextlib import contextmanager
 from pathlib import Path
 from typing import Iterator
 
+from .config import shown_path
 from .errors import ConfigError, RavsError
 
 
@@ -38,14 +39,17 @@ def output_folder(path: str | Path, option: str = "--out") -> Iterator[Path]:
         ConfigError: the folder cannot be created or written (named by ``option``).
     """
     out = Path(path)
-    created = first_missing(out)
+    try:
+        created = first_missing(out)
+    except OSError as exc:   # a name too long, a folder without permission
+        raise ConfigError(f"{option} {shown_path(out)}: cannot write there ({exc.strerror or exc})") from None
     try:
         out.mkdir(parents=True, exist_ok=True)
         (out / ".write-test").touch()
         (out / ".write-test").unlink()
     except OSError as exc:
         _remove(created)
-        raise ConfigError(f"{option} {out}: cannot write there ({exc.strerror or exc})") from None
+        raise ConfigError(f"{option} {shown_path(out)}: cannot write there ({exc.strerror or exc})") from None
     try:
         yield out
     except RavsError:

@@ -22,6 +22,7 @@ from typing import Any, Callable, Iterable, Iterator
 import cv2
 import numpy as np
 
+from ..config import file_kind
 from ..errors import ConfigError, ImageError
 from ..outdir import output_folder
 from ..perception import load_detector, shipped_weights
@@ -179,7 +180,7 @@ def _media_frames(video: str | None, images: str | None, fps: float) -> _Media:
         ConfigError: no such video, one OpenCV cannot open, or no images in the folder.
     """
     if video is not None:
-        if not Path(video).is_file():
+        if file_kind(video, "--video") != "file":
             raise ConfigError(f"--video {video}: no such file")
         cap = open_video(video)
         if not cap.isOpened():
@@ -196,7 +197,11 @@ def _media_frames(video: str | None, images: str | None, fps: float) -> _Media:
         count = int(cap.get(cv2.CAP_PROP_FRAME_COUNT)) or None
         return _Media(gen(), cap.get(cv2.CAP_PROP_FPS) or fps, cap.release, None, count)
     folder = Path(images or "")
-    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES) if folder.is_dir() else []
+    try:
+        files = sorted(p for p in folder.iterdir() if p.suffix.lower() in IMAGE_SUFFIXES) \
+            if file_kind(folder, "--images") == "folder" else []
+    except OSError as exc:   # a folder without permission to list it
+        raise ConfigError(f"--images {images}: cannot list the folder ({exc.strerror or exc})") from None
     if not files:
         raise ConfigError(f"--images {images}: no images there")
     return _Media((cv2.imread(str(p), cv2.IMREAD_COLOR) for p in files), fps, lambda: None, files, len(files))

@@ -21,7 +21,7 @@ from typing import Iterator, Mapping
 
 import pinocchio as pin
 
-from ..config import URDF_DIR, refuse_folder
+from ..config import URDF_DIR, file_kind, refuse_folder
 from ..errors import RobotModelError
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
@@ -59,9 +59,9 @@ def resolve_urdf(source: str | Path) -> Path:
     """
     s = str(source)
     p = Path(s).expanduser()
-    if p.is_file():
+    if file_kind(p, "URDF", RobotModelError) == "file":
         return p.resolve()
-    if (URDF_DIR / s).is_file():
+    if file_kind(URDF_DIR / s, "URDF", RobotModelError) == "file":
         return URDF_DIR / s
     if s.startswith("erd:") or not s.endswith(".urdf"):
         try:

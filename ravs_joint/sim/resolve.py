@@ -13,7 +13,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..config import apply_overrides, check_keys, deep_merge, load_named, load_yaml
+from ..config import apply_overrides, check_keys, deep_merge, file_kind, load_named, load_yaml
 from ..errors import ConfigError
 from ..initial import parse_initial
 from ..servo.task import TASK_KEYS
@@ -59,7 +59,7 @@ def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: s
     else:
         if not ee_frame:
             raise ConfigError("--urdf needs --ee-frame FRAME")
-        cfg = {"name": Path(urdf).stem, "urdf": str(Path(urdf).expanduser().resolve()) if Path(urdf).exists() else urdf,
+        cfg = {"name": Path(urdf).stem, "urdf": str(Path(urdf).expanduser().resolve()) if file_kind(urdf, "--urdf") else urdf,
                "lock": {}, "joints": {}}
         cfg.update(deep_merge({}, defaults.get("robot_defaults", {})))
     check_keys(cfg, _ROBOT_KEYS, f"robot config '{cfg.get('name')}'")
