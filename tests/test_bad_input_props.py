@@ -716,7 +716,11 @@ LONG = "x" * 300   # longer than a file name may be (ENAMETOOLONG)
     ["detect", "--images", LONG, "--model", "classical", "--task", "dsub", "--out", "OUT"],
     ["detect", "--video", LONG, "--model", "classical", "--task", "dsub", "--out", "OUT"],
     ["bench", "paper", "--config", LONG, "--out", "OUT"],
-], ids=["robot", "urdf", "urdf-suffix", "limits", "camera", "task", "out", "images", "video", "bench-config"])
+    ["train", "--data", LONG, "--out", "OUT"],
+    ["eval-detector", "--data", LONG, "--model", "dsub"],
+    ["dataset", "export", "--task", "dsub", "--n", "2", "--out", "OUT/" + LONG],
+], ids=["robot", "urdf", "urdf-suffix", "limits", "camera", "task", "out", "images", "video", "bench-config",
+        "train-data", "eval-data", "dataset-out"])
 def test_a_name_too_long_for_the_file_system_is_one_line(argv: list[str]) -> None:
     """Found: an OSError (File name too long) traceback, exit 1, from Path.is_file/exists/is_dir."""
     with _tmp() as d:
@@ -726,8 +730,6 @@ def test_a_name_too_long_for_the_file_system_is_one_line(argv: list[str]) -> Non
         assert "File name too long" in out.err and " characters)" in out.err, out.err   # the path cut short
 
 
-@pytest.mark.xfail(strict=True, reason="argparse gives --OPT=-- an empty list as its value (TypeError later, exit 1); "
-                                       "the fix belongs in cli/parser.py (_Parser), not edited here")
 @pytest.mark.parametrize("argv", [["check-robot", "--robot=--"], ["servo", "--robot", "ur5e", "--duration=--", "--out", "x"]],
                          ids=["robot", "duration"])
 def test_an_option_given_as_double_dash_is_refused_in_one_line(argv: list[str]) -> None:

@@ -21,6 +21,13 @@ class _Parser(argparse.ArgumentParser):
         sys.stderr.write(f"{self.prog}: error: {message}\n")
         raise SystemExit(EXIT_INPUT)
 
+    def _get_values(self, action: argparse.Action, arg_strings: list[str]):  # type: ignore[override]
+        # '--OPT=--' reaches an option of one value as [] (argparse drops the '--'), which it then
+        # stores as an empty list; refuse it as the missing value it is
+        if action.option_strings and action.nargs is None and arg_strings in (["--"], []):
+            self.error(f"argument {'/'.join(action.option_strings)}: expected one argument (a value, not '--')")
+        return super()._get_values(action, arg_strings)
+
 
 def robot_args(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("robot (either --robot or --urdf with --ee-frame)")

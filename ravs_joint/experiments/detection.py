@@ -48,7 +48,8 @@ def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], 
         raise ConfigError(f"--initial: expected any or large, got '{initial}'")
     if n < 1:
         raise ConfigError(f"--n: expected at least 1 image, got {n}")
-    return export(task, scene, n, out, cameras, seed, initial, split, progress=None if quiet else progress_bar("image"))
+    with output_folder(out):      # an unusable path is one line; a refused export leaves no folder it made
+        return export(task, scene, n, out, cameras, seed, initial, split, progress=None if quiet else progress_bar("image"))
 
 
 def make_detector(model: str, task: str | None = None, track: bool = False):

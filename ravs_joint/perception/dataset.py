@@ -16,6 +16,7 @@ import cv2
 import numpy as np
 
 from ..errors import ConfigError
+from ..config import file_kind
 from .obb import OBB
 
 IMAGE_EXT = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff")
@@ -47,7 +48,7 @@ def read_label(path: str | Path, width: int, height: int) -> list[OBB]:
     """
     out = []
     p = Path(path)
-    if not p.exists():
+    if file_kind(p, "label file") is None:
         return out
     for n, line in enumerate(p.read_text().splitlines(), 1):
         parts = line.split()
@@ -94,7 +95,7 @@ def open_dataset(root: str | Path, val_fraction: float = 0.25, seed: int = 0) ->
         ConfigError: no ``images/`` folder, or no images in it.
     """
     r = Path(root)
-    if not (r / "images").is_dir():
+    if file_kind(r / "images", "--data") != "folder":
         raise ConfigError(f"--data {root}: no images/ folder (expected DIR/images/*.png and DIR/labels/*.txt)")
     images, labels, train, val = [], [], [], []
     subs = [s for s in ("train", "val") if (r / "images" / s).is_dir()]
