@@ -184,3 +184,12 @@ def test_a_run_that_does_not_converge_says_why(tmp_path, capsys):
                  "--out", str(tmp_path / "short")]) == 0
     out = capsys.readouterr().out
     assert "converged False" in out and "  not converged: the run (0.2 s) is shorter than its time bound" in out, out
+
+
+def test_a_camera_mounted_a_kilometre_away_says_why_the_arm_does_not_move(tmp_path, capsys):
+    """Issue case 6: ``--camera-mount=1000,0,0,0,0,0`` ran to its end with no motion and a summary
+    that never said why; the line now names the status that held the arm."""
+    assert main(["servo", "--robot", "ur5e", "--camera-mount=1000,0,0,0,0,0", "--duration", "2",
+                 "--out", str(tmp_path / "far")]) == 0
+    out = capsys.readouterr().out
+    assert "converged False" in out and "  not converged: SINGULARITY x" in out and "slowed x0.0" in out, out

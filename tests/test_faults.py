@@ -308,3 +308,14 @@ def _scene_frames(built, sim):
     from ravs_joint.sim.frames import SceneFrames
     from ravs_joint.sim.robot import CameraOnRobot
     return SceneFrames(built.spec.camera, built.world.scene, CameraOnRobot(sim))
+
+
+def test_the_benches_inject_faults_into_every_run() -> None:
+    from ravs_joint.experiments.bench import load_bench_config, paper_jobs, with_faults
+    jobs = with_faults(paper_jobs(load_bench_config("paper"), ["joint"], quick=True), ["nan:0.2", "lag:0.05"])
+    assert jobs and all(j.faults == ("nan:0.2", "lag:0.05") for j in jobs)
+    cfg = jobs[0].config()
+    assert cfg["faults"] == ["nan:0.2", "lag:0.05"]
+    assert "faults" not in paper_jobs(load_bench_config("paper"), ["joint"], quick=True)[0].config()   # digests kept
+    with pytest.raises(ConfigError, match="--fault 'nan:2'"):
+        with_faults(jobs, ["nan:2"])

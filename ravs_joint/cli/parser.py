@@ -61,9 +61,14 @@ def run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any resolved configuration value by its dotted run.json key")
+    fault_arg(p)
+
+
+def fault_arg(p: argparse.ArgumentParser, every: str = "") -> None:
+    """``--fault SPEC``, repeatable (:mod:`ravs_joint.sim.faults`)."""
     p.add_argument("--fault", action="append", default=[], metavar="SPEC",
-                   help="inject a fault, repeatable: " + ", ".join(FORMS) + " (T0, DUR, TAU in s; P a fraction 0-1; "
-                        "PX pixels along the image x; MS the std of an extra per-frame delay in ms); "
+                   help=f"inject a fault{every}, repeatable: " + ", ".join(FORMS) + " (T0, DUR, TAU in s; P a fraction "
+                        "0-1; PX pixels along the image x; MS the std of an extra per-frame delay in ms); "
                         "recorded in run.json's faults")
 
 
@@ -95,6 +100,7 @@ def speed_args(bsub: Any) -> None:
     q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a value of every run (after the sweep's own limits)")
+    fault_arg(q, " into every run")
     q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -185,6 +191,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
         q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a value of every run (after the configuration's own)")
+        fault_arg(q, " into every run")
         q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
         q.add_argument("--quiet", action="store_true", help="no progress bar")
     speed_args(bsub)

@@ -19,7 +19,7 @@ import math
 import os
 import shutil
 from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
@@ -40,7 +40,7 @@ _BOOLS = {"converged", "position_ok"}
 class Job:
     """One run of a grid: where it sits (``system`` … ``detector``) and how it is configured
     (``overrides`` as ``KEY=VALUE`` strings, applied in order; ``seed``; ``duration`` s or None
-    for the configured 20 s)."""
+    for the configured 20 s; ``faults``: ``--fault`` specs injected, :mod:`ravs_joint.sim.faults`)."""
 
     system: str
     robot: str
@@ -54,6 +54,7 @@ class Job:
     overrides: tuple[str, ...] = ()
     seed: int = 0
     duration: float | None = None
+    faults: tuple[str, ...] = ()
 
     @property
     def rel_dir(self) -> str:
@@ -65,7 +66,7 @@ class Job:
         from ..sim.run import resolve_config
         return resolve_config(robot=self.robot, camera=self.camera, task=self.task, scene=self.scene,
                               initial=self.initial, index=self.index, planner=self.planner, detector=self.detector,
-                              duration=self.duration, seed=self.seed, overrides=self.overrides)
+                              duration=self.duration, seed=self.seed, overrides=self.overrides, faults=list(self.faults) or None)
 
 
 # ----------------------------------------------------------------------------- grids
@@ -84,6 +85,14 @@ def load_bench_config(name_or_path: str = "paper") -> dict[str, Any]:
 
 def _set_strings(values: Mapping[str, Any] | None) -> tuple[str, ...]:
     return tuple(f"{k}={json.dumps(v)}" for k, v in (values or {}).items())
+
+
+def with_faults(jobs: Sequence[Job], faults: Sequence[str]) -> list[Job]:
+    """``jobs`` with the ``--fault`` specs ``faults`` injected into each (checked first: ConfigError
+    on a bad spec)."""
+    from ..sim.faults import parse_faults
+    parse_faults(list(faults))
+    return [replace(j, faults=tuple(faults)) for j in jobs] if faults else list(jobs)
 
 
 def check_planners(planners: Sequence[str]) -> list[str]:
@@ -291,12 +300,12 @@ def _finish(rows: list[dict[str, Any]], out: Path, header: dict[str, Any], kind:
 
 def bench_paper(out: str | Path, *, config: str = "paper", planners: Sequence[str] | None = None, quick: bool = False,
                 n_jobs: int = 2, overrides: Sequence[str] = (), seed: int | None = None,
-                indices: Sequence[int] | None = None, duration: float | None = None,
+                indices: Sequence[int] | None = None, duration: float | None = None, faults: Sequence[str] = (),
                 progress: Callable[[int, int, dict[str, float]], None] | None = None) -> dict[str, Path]:
     """The paper's grid for each planner with the reproduction configuration; writes
     ``out/results.csv``, ``out/report.md``, ``out/plots/*.png`` and every run's folder."""
     cfg = load_bench_config(config)
-    jobs = paper_jobs(cfg, planners, quick, overrides, seed, indices, duration)
+    jobs = with_faults(paper_jobs(cfg, planners, quick, overrides, seed, indices, duration), faults)
     out = Path(out)
     rows = run_jobs(jobs, out, n_jobs, progress)
     header = {"command": f"bench paper{' --quick' if quick else ''}", "configuration": config,
@@ -304,21 +313,21 @@ def bench_paper(out: str | Path, *, config: str = "paper", planners: Sequence[st
               "seed": jobs[0].seed if jobs else None,
               "systems": "; ".join(f"{s['label'] if 'label' in s else k}: {', '.join(_set_strings(s.get('set')))}"
                                    for k, s in cfg["systems"].items()),
-              "extra overrides": ", ".join(overrides) or "none"}
+              "extra overrides": ", ".join(overrides) or "none", "faults": ", ".join(faults) or "none"}
     return _finish(rows, out, header, "paper")
 
 
 def bench_transfer(out: str | Path, *, robots: Sequence[str] | None = None, planners: Sequence[str] = ("joint", "cartesian"),
                    camera: str = "d435", task: str = "dsub", scene: str = "normal", detector: str = "cnn",
                    indices: Sequence[int] | None = None, n_jobs: int = 2, overrides: Sequence[str] = (), seed: int = 0,
-                   duration: float | None = None,
+                   duration: float | None = None, faults: Sequence[str] = (),
                    progress: Callable[[int, int, dict[str, float]], None] | None = None) -> dict[str, Path]:
     """``task`` with the same detector weights on every robot, both initial sets, each planner."""
-    jobs = transfer_jobs(robots, planners, camera, task, scene, detector, indices, overrides, seed, duration)
+    jobs = with_faults(transfer_jobs(robots, planners, camera, task, scene, detector, indices, overrides, seed, duration), faults)
     out = Path(out)
     rows = run_jobs(jobs, out, n_jobs, progress)
     header = {"command": "bench transfer", "task": task, "camera": camera, "scene": scene, "detector": detector,
               "robots": ", ".join(dict.fromkeys(j.robot for j in jobs)), "planners": ", ".join(planners),
               "runs per set": len(indices) if indices is not None else RUNS_PER_SET, "seed": seed,
-              "overrides": ", ".join(overrides) or "none (each robot's own limits)"}
+              "overrides": ", ".join(overrides) or "none (each robot's own limits)", "faults": ", ".join(faults) or "none"}
     return _finish(rows, out, header, "transfer")

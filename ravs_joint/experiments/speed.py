@@ -35,7 +35,7 @@ import numpy as np
 from ..errors import ConfigError
 from ..initial import SETS
 from . import bench
-from .bench import Job, check_planners, read_results, run_jobs
+from .bench import Job, check_planners, read_results, run_jobs, with_faults
 
 #: The sweep's linear speeds (m/s), robots (config -> camera), planners, runs of each set, run length (s).
 DEFAULT_V = (0.05, 0.1, 0.2, 0.3, 0.5)
@@ -225,6 +225,7 @@ def _tables(speeds: Sequence[float], robots: Mapping[str, str], caps: Mapping[st
 def bench_speed(out: str | Path, *, speeds: Sequence[float] = DEFAULT_V, robots: Sequence[str] | None = None,
                 planners: Sequence[str] = DEFAULT_PLANNERS, indices: Sequence[int] | None = None, n_jobs: int = 2,
                 overrides: Sequence[str] = (), seed: int = 0, duration: float | None = DEFAULT_DURATION,
+                faults: Sequence[str] = (),
                 progress: Callable[[int, int, dict[str, float]], None] | None = None) -> dict[str, Path]:
     """The speed sweep (module docstring); writes ``out/results.csv``, ``out/report.md``,
     ``out/plots/speed_ROBOT.png`` and every run's folder under ``out/runs``. ``robots``:
@@ -236,6 +237,7 @@ def bench_speed(out: str | Path, *, speeds: Sequence[float] = DEFAULT_V, robots:
     idx = list(DEFAULT_INDICES if indices is None else indices)
     caps = {r: robot_caps(r, c, overrides) for r, c in cams.items()}
     pairs = speed_jobs(speeds, cams, planners, caps, idx, duration, overrides, seed)
+    pairs = list(zip((v for v, _ in pairs), with_faults([job for _, job in pairs], faults)))
     out = Path(out)
     base_rows = run_jobs([job for _, job in pairs], out, n_jobs, progress)
     rows = [speed_row(row, v, json.loads((out / job.rel_dir / "run.json").read_text()))
@@ -246,7 +248,7 @@ def bench_speed(out: str | Path, *, speeds: Sequence[float] = DEFAULT_V, robots:
               "planners": ", ".join(dict.fromkeys(job.planner for _, job in pairs)),
               "v [m/s]": ", ".join(v_tag(v) for v in speeds), "initial": f"{', '.join(SETS)}; runs {', '.join(map(str, idx))}",
               "duration [s]": duration, "task / scene / detector": f"{TASK} / {SCENE} / {DETECTOR}", "seed": seed,
-              "extra overrides": ", ".join(overrides) or "none"}
+              "extra overrides": ", ".join(overrides) or "none", "faults": ", ".join(faults) or "none"}
     (out / "report.md").write_text(speed_report(rows, header, _tables(speeds, cams, caps), figs, out))
     paths["report"] = out / "report.md"
     return paths
