@@ -98,15 +98,24 @@ def shown_path(path: str | Path, longest: int = 100) -> str:
     return s if len(s) <= longest else f"{s[:60]}... ({len(s)} characters)"
 
 
+#: The largest configuration file read (bytes): a robot, camera, task or limits YAML is a few kB.
+MAX_CONFIG_BYTES = 16 * 1024 * 1024
+
+
 def _utf8_text(path: Path, what: str = "file") -> str:
     """The contents of the file ``path``, decoded as UTF-8.
 
     Raises:
-        ConfigError: the file cannot be read, holds binary data, or is text in another encoding
-            (e.g. a Latin-1 comment); the message names the file and, for a byte that is not
-            UTF-8, its offset (bytes from the start) and line.
+        ConfigError: the file cannot be read, is larger than :data:`MAX_CONFIG_BYTES`, holds
+            binary data, or is text in another encoding (e.g. a Latin-1 comment); the message
+            names the file and, for a byte that is not UTF-8, its offset (bytes from the start)
+            and line.
     """
     try:
+        size = path.stat().st_size
+        if size > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{what} {path} is {size / 2**20:.0f} MiB: a configuration file is at most "
+                              f"{MAX_CONFIG_BYTES // 2**20} MiB (is it the right file?)")
         raw = path.read_bytes()
     except OSError as exc:
         raise ConfigError(f"{what} {path} cannot be read: {exc.strerror or exc}") from None

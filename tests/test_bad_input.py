@@ -369,3 +369,16 @@ def test_detect_progress_in_a_log_has_no_carriage_returns(tmp_path, capsys):
     assert main(_detect(tmp_path / "imgs", tmp_path / "out")) == 0
     err = capsys.readouterr().err
     assert "\r" not in err and "frame 30/30" in err, err
+
+
+def test_a_huge_file_is_refused_before_it_is_read(tmp_path, capsys):
+    """A configuration file of 20 MiB or a URDF of 70 MiB (sparse files: nothing is written) is not
+    read into memory: one line names the file and the size it may have."""
+    big_yaml, big_urdf = tmp_path / "limits.yaml", tmp_path / "arm.urdf"
+    for path, size in ((big_yaml, 20 << 20), (big_urdf, 70 << 20)):
+        with open(path, "wb") as f:
+            f.truncate(size)
+    line = refusal(capsys, "check-robot", "--robot", "ur5e", "--limits", big_yaml)
+    assert "is 20 MiB: a configuration file is at most 16 MiB" in line and str(big_yaml) in line, line
+    line = refusal(capsys, "check-robot", "--urdf", big_urdf, "--ee-frame", "tool0")
+    assert "is 70 MiB: a URDF is at most 64 MiB" in line and str(big_urdf) in line, line

@@ -94,8 +94,17 @@ def _example_robot_data_urdf(s: str) -> Path:
     return Path(root) / rel
 
 
+#: The largest URDF read (bytes): a robot's URDF is tens of kB, meshes are separate files.
+MAX_URDF_BYTES = 64 * 1024 * 1024
+
+
 def parse_urdf(path: Path) -> pin.Model:
-    """The Pinocchio model of the URDF file ``path``; a parse error is refused with urdfdom's own line."""
+    """The Pinocchio model of the URDF file ``path``; a parse error is refused with urdfdom's own
+    line, a file larger than :data:`MAX_URDF_BYTES` before it is read."""
+    size = Path(path).stat().st_size
+    if size > MAX_URDF_BYTES:
+        raise RobotModelError(f"URDF {path} is {size / 2**20:.0f} MiB: a URDF is at most {MAX_URDF_BYTES // 2**20} MiB "
+                              "(is it the right file?)")
     try:
         with _captured_stderr() as lines:
             model = pin.buildModelFromUrdf(str(path))
