@@ -19,6 +19,8 @@ from .errors import ConfigError
 #: must tick several times per frame (T_R << T_D); the fastest packaged controller runs at 1 kHz
 #: (Franka's FCI), so a faster camera could not be followed by any of them.
 MAX_FPS = 1000.0
+#: The largest image side (px): 16k, beyond any machine-vision sensor (a 16384² BGR frame is 768 MiB).
+MAX_SIDE = 16384
 
 _KEYS = {"name", "width", "height", "fx", "fy", "cx", "cy", "fps", "description", "lens", "shutter", "servo", "exposure"}
 
@@ -58,6 +60,9 @@ class Camera:
             raise ConfigError(f"{where}: missing key(s) {', '.join(missing)}")
         width = int(positive(cfg["width"], f"{where}.width"))
         height = int(positive(cfg["height"], f"{where}.height"))
+        for side, v in (("width", width), ("height", height)):
+            if v > MAX_SIDE:
+                raise ConfigError(f"{where}.{side}: at most {MAX_SIDE} px, got {v} (is it in pixels?)")
         cam = cls(width, height, positive(cfg["fx"], f"{where}.fx"), positive(cfg["fy"], f"{where}.fy"),
                   number(cfg["cx"], f"{where}.cx"), number(cfg["cy"], f"{where}.cy"),
                   frame_rate(cfg["fps"], f"{where}.fps"), str(cfg.get("name", where)))

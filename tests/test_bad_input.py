@@ -382,3 +382,12 @@ def test_a_huge_file_is_refused_before_it_is_read(tmp_path, capsys):
     assert "is 20 MiB: a configuration file is at most 16 MiB" in line and str(big_yaml) in line, line
     line = refusal(capsys, "check-robot", "--urdf", big_urdf, "--ee-frame", "tool0")
     assert "is 70 MiB: a URDF is at most 64 MiB" in line and str(big_urdf) in line, line
+
+
+def test_an_image_larger_than_any_sensor_is_refused(tmp_path, capsys):
+    """Found: a camera of 200000 x 200000 px ran into OpenCV's 'Failed to allocate 94815051852 bytes'."""
+    cam = tmp_path / "cam.yaml"
+    cam.write_text("width: 200000\nheight: 480\nfx: 600\nfy: 600\ncx: 320\ncy: 240\nfps: 30\n")
+    line = refusal(capsys, "servo", "--robot", "ur5e", "--camera", cam, "--detector", "cnn", *SHORT, "--out", tmp_path / "o")
+    assert "camera.width: at most 16384 px, got 200000" in line, line
+    assert not (tmp_path / "o").exists()
