@@ -88,9 +88,10 @@ def near_singular_home(robot: RobotModel) -> np.ndarray:
 
     Each joint is scanned alone over its range (within half a turn of home); the minima of the
     camera Jacobian's σ_min below ``SINGULAR_FRACTION`` of its home value are singular
-    configurations, and the one nearest home is taken (else the smallest σ_min found); the
-    joint then starts ``NEAR_SINGULAR_OFFSET`` back toward home. For a UR-type arm this is the
-    wrist singularity (wrist_2 near 0 or ±π); for a spherical wrist, the wrist axes aligned.
+    configurations; one of the wrist's (the chain's last three joints) is preferred, then the
+    nearest home (else the smallest σ_min found); the joint then starts ``NEAR_SINGULAR_OFFSET``
+    back toward home. For a UR-type arm this is the wrist singularity (wrist_2 near 0 or ±π); for
+    a spherical wrist, the wrist axes aligned.
     """
     lim, home = robot.limits, robot.home_angles
     s_home = sigma_min(robot, home)
@@ -104,7 +105,8 @@ def near_singular_home(robot: RobotModel) -> np.ndarray:
         k = int(np.argmin(np.where(s <= SINGULAR_FRACTION * s_home, np.abs(values - home[i]), np.inf)))
         singular = s[k] <= SINGULAR_FRACTION * s_home
         k = k if singular else int(np.argmin(s))
-        key = (0.0 if singular else 1.0, abs(values[k] - home[i]) if singular else s[k], i, float(values[k]))
+        rank = (0.0 if i >= robot.nv - 3 else 1.0) if singular else 2.0      # a wrist singularity first
+        key = (rank, abs(values[k] - home[i]) if singular else s[k], i, float(values[k]))
         best = key if best is None or key < best else best
     assert best is not None
     _, _, i, value = best
