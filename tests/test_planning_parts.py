@@ -84,6 +84,10 @@ def test_the_goal_window_is_the_mean_and_spread_of_its_last_goals(window, n, see
         assert mean_t == pytest.approx(last_t.mean(), abs=1e-12)
         assert spread_p == pytest.approx(float(np.linalg.norm(last_p.std(axis=0))), abs=1e-9 * 5e-6 + 1e-12)
         assert spread_t == pytest.approx(float(last_t.std()), abs=1e-10)
+        probe_p, probe_t = positions[0] + 1e-3, turns[0] - 0.01
+        off_p, off_t = goals.offset(probe_p, probe_t)
+        assert off_p == pytest.approx(float(np.linalg.norm(probe_p - last_p.mean(axis=0))), abs=1e-12)
+        assert off_t == pytest.approx(abs(probe_t - last_t.mean()), abs=1e-12)
 
 
 def test_an_empty_goal_window_says_so():

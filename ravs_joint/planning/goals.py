@@ -73,6 +73,17 @@ class GoalWindow:
         a, s = self._anchor, self._sum
         return np.array([a[0] + s[0] / n, a[1] + s[1] / n, a[2] + s[2] / n]), a[3] + s[3] / n
 
+    def offset(self, position: np.ndarray, turn: float) -> tuple[float, float]:
+        """How far the goal ``position`` (3,) m with ``turn`` (rad) is from the mean goal: the
+        distance (m) and the turn's difference (rad, absolute). Raises IndexError on an empty window."""
+        n = len(self._goals)
+        if n == 0:
+            raise IndexError("the goal window is empty")
+        a, s = self._anchor, self._sum
+        x, y, z = position.tolist()
+        dx, dy, dz = x - (a[0] + s[0] / n), y - (a[1] + s[1] / n), z - (a[2] + s[2] / n)
+        return math.sqrt(dx * dx + dy * dy + dz * dz), abs(turn - (a[3] + s[3] / n))
+
     def spread(self) -> tuple[float, float]:
         """The goals' standard deviations (population): of the position, the norm of the three
         coordinates' (m); of the turn (rad). Raises IndexError on an empty window."""

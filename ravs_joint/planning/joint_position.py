@@ -173,14 +173,17 @@ class JointPositionPlanner:
         than ``moved_mm`` / ``moved_deg`` and six spreads. ``moved_after`` such goals in a row that
         agree with each other mean the target moved: the window then starts again from them."""
         p = self.params
-        mean_p, mean_psi = self._goals.mean()
+        off_p, off_psi = self._goals.offset(*goal)
+        near_p, near_psi = 1e-3 * p.moved_mm, math.radians(p.moved_deg)
+        if off_p <= near_p and off_psi <= near_psi:        # within the fixed bounds: no spread needed
+            self._outside.clear()
+            return False
         spread_p, spread_psi = self._goals.spread()
-        far_p, far_psi = max(1e-3 * p.moved_mm, 6.0 * spread_p), max(math.radians(p.moved_deg), 6.0 * spread_psi)
-        if float(np.linalg.norm(goal[0] - mean_p)) <= far_p and abs(goal[1] - mean_psi) <= far_psi:
+        if off_p <= max(near_p, 6.0 * spread_p) and off_psi <= max(near_psi, 6.0 * spread_psi):
             self._outside.clear()
             return False
         first = self._outside[0] if self._outside else goal
-        if float(np.linalg.norm(goal[0] - first[0])) > 1e-3 * p.moved_mm or abs(goal[1] - first[1]) > math.radians(p.moved_deg):
+        if float(np.linalg.norm(goal[0] - first[0])) > near_p or abs(goal[1] - first[1]) > near_psi:
             self._outside.clear()             # not the same new place as the goals before it
         self._outside.append(goal)
         if len(self._outside) >= p.moved_after:
