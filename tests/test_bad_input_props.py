@@ -216,7 +216,8 @@ def mutated(draw: st.DrawFn, base: Any, extra_paths: Sequence[tuple] = ()) -> An
         path = draw(st.sampled_from(paths))
         op = draw(st.sampled_from(["set", "set", "set", "drop", "add"]))
         try:
-            doc = _mutate(doc, op, path, draw(values))
+            # a copy: the edits below change the document in place, and a drawn value must stay as drawn
+            doc = _mutate(doc, op, path, copy.deepcopy(draw(values)))
         except (KeyError, IndexError, TypeError):   # an extra path no longer there after an earlier edit
             continue
     return doc
@@ -736,3 +737,13 @@ def test_an_option_given_as_double_dash_is_refused_in_one_line(argv: list[str]) 
     out = run_cli(argv)
     assert out.code == 2, out
     assert_cli_ok_or_refused(out, argv[0])
+
+
+@pytest.mark.parametrize("item", ["robot.ee_frame=1", "robot.ee_frame=.nan", "robot.urdf=[1, 2]", "robot.name={a: 1}"])
+def test_a_robot_name_field_that_is_not_text_is_one_line(item: str) -> None:
+    """Found (hypothesis 6.173): ``ee_frame: nan`` in a robot YAML, or ``--set robot.ee_frame=1``,
+    reached Pinocchio as a number: a Boost.Python.ArgumentError traceback."""
+    from ravs_joint.sim.run import build_run
+    msg = refused_or_accepted(lambda: build_run(resolve_config(robot="ur5e", overrides=[item])), ["robot config"])
+    key = item.split("=")[0].split(".")[1]
+    assert msg is not None and f"'{key}' must be" in msg and "(text)" in msg, msg

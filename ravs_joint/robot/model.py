@@ -153,6 +153,9 @@ class RobotModel:
         for key in ("urdf", "ee_frame"):
             if not cfg.get(key):
                 raise RobotModelError(f"robot config: missing '{key}'")
+        for key, what in (("urdf", "a URDF file or name"), ("ee_frame", "a frame name of the URDF"), ("name", "a label")):
+            if cfg.get(key) is not None and not isinstance(cfg[key], (str, Path)):
+                raise RobotModelError(f"robot config: '{key}' must be {what} (text), got {cfg[key]!r}")
         for key in ("lock", "joints"):
             if cfg.get(key) is not None and not isinstance(cfg[key], Mapping):
                 raise RobotModelError(f"robot config: '{key}' must be a mapping of joint names, got {cfg[key]!r}")
