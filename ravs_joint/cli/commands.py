@@ -232,3 +232,12 @@ def cmd_bench(a: argparse.Namespace) -> int:
         for name, p in paths.items():
             print(f"{name}: {p}")
     return EXIT_OK
+
+
+def cmd_add_robot(a: argparse.Namespace) -> int:
+    from ..experiments.add_robot import request_from_args, write_robot
+
+    req = request_from_args(a.urdf, a.ee_frame, a.lock, a.limits, a.default_limits, a.camera, a.task, a.out)
+    _, lines = write_robot(req, a.out)
+    print("\n".join(lines))
+    return EXIT_OK

@@ -105,6 +105,24 @@ def speed_args(bsub: Any) -> None:
     q.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
+def add_robot_args(sub: Any) -> None:
+    """``add-robot``: a robot config written from a URDF alone (ee frame, lock, mount, home by IK, limits)."""
+    r = sub.add_parser("add-robot", help="write a robot YAML from a URDF: ee frame, joints to lock, camera mount along "
+                                         "the tool axis, a camera-down home found by IK, the limits")
+    r.add_argument("--urdf", required=True, help="URDF file, or an example-robot-data name / erd:<path>")
+    r.add_argument("--ee-frame", help="frame the camera is mounted on (default: proposed, the tip of the chain)")
+    r.add_argument("--lock", help="joints to lock: J1,J2 or J1=POS,J2=POS (rad or m); joints that do not move the "
+                                  "ee frame are locked anyway")
+    r.add_argument("--limits", help="limits YAML: joints: {NAME: {velocity, acceleration, jerk}} (URDFs carry no "
+                                    "acceleration or jerk)")
+    r.add_argument("--default-limits", action="store_true", help="write default_limits: true (documented defaults "
+                                                                   "for the acceleration and jerk limits not given)")
+    r.add_argument("--camera", default="d435", help=f"camera name ({', '.join(available('cameras'))}) or YAML: picks "
+                                                    "the task's working distance")
+    r.add_argument("--task", default="dsub", help=f"task ({', '.join(available('tasks'))}) or YAML: its working distance")
+    r.add_argument("--out", required=True, help="robot YAML to write (ROBOT.yaml)")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = _Parser(prog="ravs-joint", description="Robot-agnostic visual servoing with joint-space planning.")
     p.add_argument("--version", action="version", version=f"ravs-joint {__version__}")
@@ -195,6 +213,8 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
         q.add_argument("--quiet", action="store_true", help="no progress bar")
     speed_args(bsub)
+
+    add_robot_args(sub)
 
     d = sub.add_parser("demo", help="UR5e, dsub, large initial error, both planners side by side")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")
