@@ -29,7 +29,7 @@ _GRIPPER_WORDS = ("finger", "gripper", "knuckle", "jaw", "claw", "thumb", "hand_
 #: Links never proposed as the ee frame (they belong to a gripper's fingers).
 _FINGER_WORDS = ("finger", "knuckle", "jaw", "claw", "thumb", "tip")
 #: Link names that say "the tool flange" (preferred as the ee frame, in this order).
-_TOOL_WORDS = ("tool0", "flange", "end_effector", "eef", "ee_link", "_ee")
+_TOOL_WORDS = ("tool0", "flange", "end_effector", "eef", "ee_link", "_ee", "tool")
 _FRAME_TYPES = (pin.FrameType.BODY, pin.FrameType.FIXED_JOINT, pin.FrameType.OP_FRAME)
 #: Wrist camera offset of :func:`wrist_mount`: beside the flange axis and out along it (m).
 MOUNT_SIDE, MOUNT_OUT = 0.06, 0.03
@@ -169,31 +169,39 @@ def propose_chain(full: pin.Model, ee_frame: str | None, lock: Mapping[str, floa
 
 
 def tool_axis(m: pin.Model, ee_frame: str) -> ToolAxis:
-    """The axis of the last revolute joint moving ``ee_frame`` in the model ``m`` (after locking),
-    as a unit vector (3,) in the ee frame, pointing away from the arm.
+    """The tool axis of ``ee_frame`` in the model ``m`` (after locking), a unit vector (3,) in the
+    ee frame pointing away from the arm: the axis of the last revolute joint moving the frame.
 
-    The sign: along the offset from the joint's origin to the ee frame's origin when that offset
-    has a component along the axis (> 1 mm), else along the offset from the previous joint's
-    origin to the last joint's (the arm's last link), else +axis of the ee frame as found.
+    At the neutral configuration, with ``d`` the offset from that joint's origin to the ee frame's:
+    * ``d`` along the axis (or under 1 cm): the joint is the wrist's roll; the sign is that of
+      ``d`` along the axis, else of the arm's last link (previous joint to this one) along it;
+    * ``d`` across the axis (the last joint bends the wrist, e.g. a pitch): the axis of the last
+      earlier revolute joint parallel to ``d`` (the roll), signed along ``d``; if none, ``d`` itself.
 
     Raises:
         RobotModelError: no revolute joint moves the frame.
     """
     data = m.createData()
-    q0 = pin.neutral(m)
-    pin.framesForwardKinematics(m, data, q0)
+    pin.framesForwardKinematics(m, data, pin.neutral(m))
     fid = m.getFrameId(ee_frame)
     revs = [j for j in _ancestors(m, m.frames[fid].parentJoint) if _is_revolute(m, j)]
     if not revs:
         raise RobotModelError(f"no revolute joint moves the ee frame '{ee_frame}'")
+    oMe = data.oMf[fid]
+    axes = {j: data.oMi[j].rotation @ _joint_axis(m, j) for j in revs}
     jid = revs[-1]
-    oMj, oMe = data.oMi[jid], data.oMf[fid]
-    axis_w = oMj.rotation @ _joint_axis(m, jid)
-    how = "the ee frame's offset from the joint"
-    along = float(axis_w @ (oMe.translation - oMj.translation))
+    d = oMe.translation - data.oMi[jid].translation
+    axis_w, how = axes[jid], "the ee frame's offset from the joint"
+    if np.linalg.norm(d) > 0.01 and abs(axes[jid] @ d) < 0.9 * np.linalg.norm(d):
+        u = d / np.linalg.norm(d)
+        roll = next((j for j in reversed(revs) if abs(axes[j] @ u) > 0.99), None)
+        jid = roll if roll is not None else jid
+        axis_w = axes[roll] if roll is not None else u
+        how = "the ee frame's offset from the wrist" + ("" if roll is not None else " (no joint along it)")
+    along = float(axis_w @ d)
     if abs(along) < 1e-3:
         prev = m.parents[jid]
-        along = float(axis_w @ (oMj.translation - data.oMi[prev].translation)) if prev > 0 else 0.0
+        along = float(axis_w @ (data.oMi[jid].translation - data.oMi[prev].translation)) if prev > 0 else 0.0
         how = "the arm's last link"
     if abs(along) < 1e-3:
         along, how = 1.0, "the joint's own axis (no offset along it: check the sign)"

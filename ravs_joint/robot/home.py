@@ -57,8 +57,8 @@ class HomeSearch:
     heights: tuple[float, ...] = (0.3, 0.15, 0.45)
     n_seeds: int = 6
     seed: int = 0
-    tol_position: float = 1e-6
-    tol_angle: float = 1e-6
+    tol_position: float = 1e-5
+    tol_angle: float = 1e-5
     iterations: int = 150
 
 
@@ -103,7 +103,21 @@ def _clamp(robot: RobotModel, q: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> 
     return robot.q_from_angles(np.clip(robot.angles_from_q(q), lo, hi))
 
 
-def _dls(J: np.ndarray, e: np.ndarray, damping: float = 1e-4) -> np.ndarray:
+def axis_error(z: np.ndarray, goal: np.ndarray) -> np.ndarray:
+    """The rotation vector (3,), rad, that turns the unit axis ``z`` (3,) onto ``goal`` (3,) the
+    shortest way (angle times the unit normal; a horizontal normal when they are opposite)."""
+    c = float(np.clip(z @ goal, -1.0, 1.0))
+    n = np.cross(z, goal)
+    s = np.linalg.norm(n)
+    if s < 1e-9:
+        if c > 0:
+            return np.zeros(3)
+        n, s = np.cross(z, np.eye(3)[int(np.argmin(np.abs(z)))]), 1.0
+        s = np.linalg.norm(n)
+    return np.arccos(c) * n / s
+
+
+def _dls(J: np.ndarray, e: np.ndarray, damping: float = 1e-6) -> np.ndarray:
     """Damped least-squares step (nv,) for the task Jacobian ``J`` (k, nv) and error ``e`` (k,)."""
     return J.T @ np.linalg.solve(J @ J.T + damping * np.eye(J.shape[0]), e)
 
@@ -121,11 +135,9 @@ def solve_down(robot: RobotModel, q0: np.ndarray, point: np.ndarray, lo: np.ndar
         M = pin.updateFramePlacement(robot.model, robot.data, robot.camera_frame_id)
         Jw = pin.getFrameJacobian(robot.model, robot.data, robot.camera_frame_id, pin.ReferenceFrame.LOCAL_WORLD_ALIGNED)
         z = M.rotation[:, 2]
-        e_p, e_r = point - M.translation, np.cross(z, DOWN)
-        if np.linalg.norm(e_p) < spec.tol_position and np.linalg.norm(e_r) < spec.tol_angle and z @ DOWN > 0:
+        e_p, e_r = point - M.translation, axis_error(z, DOWN)
+        if np.linalg.norm(e_p) < spec.tol_position and np.linalg.norm(e_r) < spec.tol_angle:
             return q, True
-        if z @ DOWN < 0:  # looking up: turn it about a horizontal axis first
-            e_r = np.cross(z, np.array([1.0, 0.0, 0.0])) if abs(z[0]) < 0.9 else np.cross(z, np.array([0.0, 1.0, 0.0]))
         P = np.eye(3) - np.outer(z, z)
         J = np.vstack([Jw[:3], P @ Jw[3:]])
         dq = _dls(J, np.concatenate([e_p, e_r]))
@@ -179,12 +191,16 @@ def arm_length(robot: RobotModel) -> float:
 
 
 def table_points(robot: RobotModel, spec: HomeSearch) -> list[np.ndarray]:
-    """Candidate camera positions (3,) at home, m: over the +x axis of the base, at the fractions
-    ``radii`` of the arm's length from the base axis and the heights ``heights`` (the working
-    distance first: a table at the base's height)."""
+    """Candidate camera positions (3,) at home, m, base frame: in front (+x) of the first joint's
+    origin ``o`` at the fractions ``radii`` of the arm's length, at the working distance above the
+    base's height (a table level with the base) first, then at ``heights`` fractions of the arm's
+    length above and below ``o``."""
     L = arm_length(robot)
-    zs = [spec.working_distance] + [h * L for h in spec.heights]
-    return [np.array([r * L, 0.0, z]) for z in zs for r in spec.radii]
+    d = robot.model.createData()
+    pin.forwardKinematics(robot.model, d, pin.neutral(robot.model))
+    o = d.oMi[1].translation
+    zs = [spec.working_distance] + [o[2] + s * h * L for h in spec.heights for s in (1.0, -1.0)]
+    return [np.array([o[0] + r * L, o[1], z]) for z in zs for r in spec.radii]
 
 
 def seeds(robot: RobotModel, spec: HomeSearch) -> list[np.ndarray]:
@@ -228,7 +244,7 @@ def search_home(robot: RobotModel, spec: HomeSearch) -> HomeResult:
             break
     why = ", ".join(f"{k}: {v}" for k, v in rejected.items() if v)
     raise RobotModelError(f"no camera-down home found for {robot.name} at {spec.working_distance} m "
-                          f"({why}); check the ee frame and the mount, or give a wider --margin")
+                          f"({why}); check the ee frame (--ee-frame) and the tool axis it gives")
 
 
 def _result(robot: RobotModel, q: np.ndarray, table: np.ndarray, cond: float, smin: float, tried: int,

@@ -1,0 +1,117 @@
+"""``ravs-joint add-robot``: a robot YAML from a URDF alone, loaded and servoed as it is written."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ravs_joint.cli import main
+from ravs_joint.experiments.add_robot import AddRobotRequest, write_robot
+from ravs_joint.robot import RobotModel
+from ravs_joint.robot.chain import propose_chain, tool_axis, wrist_mount
+from ravs_joint.robot.home import HomeSearch, joint_margins, region_reached
+from ravs_joint.robot.urdf import lock_joints, parse_urdf, resolve_urdf
+from ravs_joint.sim.run import resolve_config, run_servo
+from ravs_joint.transforms import pose_from_xyzrpy
+
+DATA = Path(__file__).parent / "data"
+ARM7 = str(DATA / "arm7_rotcam.urdf")
+WD = 0.25   # the dsub task's working distance for the d435 camera
+
+
+@pytest.fixture(scope="module")
+def written(tmp_path_factory) -> dict[str, tuple[Path, object]]:
+    """add-robot on the 7-DoF test arm (its limits YAML) and on example-robot-data's UR5 (defaults)."""
+    folder = tmp_path_factory.mktemp("robots")
+    out = {}
+    for name, req in (("arm7", AddRobotRequest(ARM7, limits=str(DATA / "arm7_rotcam_limits.yaml"), name="arm7")),
+                      ("ur5", AddRobotRequest("ur5", default_limits=True, name="ur5"))):
+        path = folder / f"{name}.yaml"
+        res, _ = write_robot(req, path)
+        out[name] = (path, res)
+    return out
+
+
+@pytest.mark.parametrize("name", ["arm7", "ur5"])
+def test_written_config_loads_looks_down_and_keeps_the_margin(written, name):
+    path, _ = written[name]
+    cfg = resolve_config(robot=str(path))
+    robot = RobotModel.from_config(cfg["robot"])
+    pose = robot.camera_pose(robot.home_q)
+    tilt = np.degrees(np.arccos(np.clip(-pose.rotation[2, 2], -1.0, 1.0)))
+    assert tilt < 0.1
+    spec = HomeSearch(working_distance=WD)
+    lo, hi = joint_margins(robot, spec)
+    bounded = ~robot.limits.continuous
+    a = robot.home_angles
+    assert np.all(a[bounded] >= lo[bounded] - 1e-9) and np.all(a[bounded] <= hi[bounded] + 1e-9)
+    assert np.all(np.minimum(a - robot.limits.lower, robot.limits.upper - a)[bounded] >= 0.1)
+    assert region_reached(robot.with_own_data(), robot.home_q, spec, lo, hi) == 8
+
+
+def test_home_is_at_the_working_distance_above_the_table(written):
+    _, res = written["arm7"]
+    h = res.home
+    assert res.working_distance == WD
+    assert h.camera.translation[2] - h.table_point[2] == pytest.approx(WD, abs=1e-6)
+    assert np.allclose(h.camera.translation[:2], h.table_point[:2], atol=1e-6)
+    assert h.table_point[0] > 0.1 and h.condition < 100
+
+
+def test_written_config_servoes_to_convergence(written, tmp_path):
+    path, _ = written["arm7"]
+    cfg = resolve_config(robot=str(path), initial="large", index=3, duration=4.0)
+    summary, _ = run_servo(cfg, tmp_path / "run")
+    assert summary["converged"], summary.get("why_not_converged")
+    assert summary["t_reached"] >= 3.99 and summary["position_limit_ok"]
+    assert max(summary["limit_ratios"].values()) <= 1.0 + 1e-6
+
+
+def test_check_robot_accepts_the_written_config(written, capsys):
+    path, _ = written["ur5"]
+    assert main(["check-robot", "--robot", str(path)]) == 0
+    assert "problems: none" in capsys.readouterr().out
+
+
+def test_ee_frame_proposal_locks_the_fingers_of_panda():
+    full = parse_urdf(resolve_urdf("panda"))
+    choice = propose_chain(full, None, {})
+    assert choice.ee_proposed and choice.ee_frame == "panda_hand"
+    assert set(choice.auto_locked) == {"panda_finger_joint1", "panda_finger_joint2"} == set(choice.grippers)
+    assert lock_joints(full, choice.lock, "panda.urdf").nv == 7
+
+
+@pytest.mark.parametrize("urdf, ee, axis", [(ARM7, "flange", [0, 0, 1]), (ARM7, "link7", [0, 0, 1]), ("ur5", "ee_link", [1, 0, 0])])
+def test_tool_axis_points_out_of_the_flange(urdf, ee, axis):
+    full = parse_urdf(resolve_urdf(urdf))
+    choice = propose_chain(full, ee if ee != "flange" else None, {})
+    assert choice.ee_frame == ee
+    found = tool_axis(lock_joints(full, choice.lock, "x"), ee)
+    assert np.allclose(found.axis, axis, atol=1e-9)
+    mount = pose_from_xyzrpy(wrist_mount(found.axis))
+    assert np.allclose(mount.rotation[:, 2], axis, atol=1e-9)        # optical axis along the tool axis
+    off = mount.translation - (mount.translation @ found.axis) * found.axis
+    assert np.linalg.norm(off) == pytest.approx(0.06)                 # beside the flange axis
+
+
+@pytest.mark.parametrize("args, words", [
+    (["--urdf", str(DATA / "nothing.urdf"), "--default-limits"], "not found"),
+    (["--urdf", ARM7, "--ee-frame", "no_such_link", "--default-limits"], "unknown frame 'no_such_link'"),
+    (["--urdf", ARM7], "--limits YAML"),
+    (["--urdf", ARM7, "--lock", "zz", "--default-limits"], "unknown joint 'zz'"),
+])
+def test_bad_input_is_exit_2_with_one_line(tmp_path, capsys, args, words):
+    out = tmp_path / "r.yaml"
+    assert main(["add-robot", *args, "--out", str(out)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and words in err
+    assert not out.exists()
+
+
+def test_no_urdf_is_a_usage_error(tmp_path, capsys):
+    with pytest.raises(SystemExit) as exc:
+        main(["add-robot", "--default-limits", "--out", str(tmp_path / "r.yaml")])
+    assert exc.value.code == 2
+    assert len(capsys.readouterr().err.strip().splitlines()) == 1
