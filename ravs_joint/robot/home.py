@@ -127,8 +127,9 @@ def solve_down(robot: RobotModel, q0: np.ndarray, point: np.ndarray, lo: np.ndar
     """Damped-Newton IK from ``q0`` (nq,): the camera at ``point`` (3,), m, base frame, its optical
     axis straight down, any turn about it; joints kept in [lo, hi] (nv,), a secondary pull toward
     the middle of those ranges in the null space. Returns (q (nq,), converged)."""
-    mid, half = 0.5 * (lo + hi), np.maximum(0.5 * (hi - lo), 1e-3)
-    bounded = np.isfinite(mid)
+    bounded = np.isfinite(lo) & np.isfinite(hi)
+    mid = np.where(bounded, 0.5 * (np.where(bounded, lo, 0.0) + np.where(bounded, hi, 0.0)), 0.0)
+    half = np.where(bounded, np.maximum(0.5 * (np.where(bounded, hi, 1.0) - np.where(bounded, lo, -1.0)), 1e-3), 1.0)
     q = _clamp(robot, q0, lo, hi)
     for _ in range(spec.iterations):
         pin.computeJointJacobians(robot.model, robot.data, q)
@@ -141,7 +142,7 @@ def solve_down(robot: RobotModel, q0: np.ndarray, point: np.ndarray, lo: np.ndar
         P = np.eye(3) - np.outer(z, z)
         J = np.vstack([Jw[:3], P @ Jw[3:]])
         dq = _dls(J, np.concatenate([e_p, e_r]))
-        pull = np.where(bounded, -(robot.angles_from_q(q) - np.where(bounded, mid, 0.0)) / half ** 2, 0.0)
+        pull = np.where(bounded, -(robot.angles_from_q(q) - mid) / half ** 2, 0.0)
         dq += 0.05 * (pull - np.linalg.pinv(J, rcond=1e-6) @ (J @ pull))
         norm = np.linalg.norm(dq)
         q = _clamp(robot, robot.integrate(q, dq * min(1.0, 0.5 / norm) if norm > 0 else dq), lo, hi)
@@ -183,10 +184,15 @@ def conditioning(robot: RobotModel, q: np.ndarray) -> tuple[float, float]:
 
 
 def arm_length(robot: RobotModel) -> float:
-    """Sum of the distances between consecutive joint origins and on to the camera at neutral, m."""
+    """Sum of the distances between the origins of the joints moving the camera, root first, and
+    on to the camera, at neutral, m."""
     m, d = robot.model, robot.model.createData()
     pin.framesForwardKinematics(m, d, pin.neutral(m))
-    pts = [d.oMi[j].translation for j in range(1, m.njoints)] + [d.oMf[robot.camera_frame_id].translation]
+    chain, j = [], m.frames[robot.camera_frame_id].parentJoint
+    while j > 0:
+        chain.insert(0, j)
+        j = m.parents[j]
+    pts = [d.oMi[j].translation for j in chain] + [d.oMf[robot.camera_frame_id].translation]
     return float(sum(np.linalg.norm(b - a) for a, b in zip(pts, pts[1:])))
 
 
