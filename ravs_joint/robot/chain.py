@@ -173,8 +173,9 @@ def tool_axis(m: pin.Model, ee_frame: str) -> ToolAxis:
     ee frame pointing away from the arm: the axis of the last revolute joint moving the frame.
 
     At the neutral configuration, with ``d`` the offset from that joint's origin to the ee frame's:
-    * ``d`` along the axis (or under 1 cm): the joint is the wrist's roll; the sign is that of
-      ``d`` along the axis, else of the arm's last link (previous joint to this one) along it;
+    * ``d`` under 1 cm or not across the axis (more than 0.3 of it along the axis): the joint is
+      the wrist's roll; the sign is that of ``d`` along the axis, else of the arm's last link
+      (previous joint to this one) along it;
     * ``d`` across the axis (the last joint bends the wrist, e.g. a pitch): the axis of the last
       earlier revolute joint parallel to ``d`` (the roll), signed along ``d``; if none, ``d`` itself.
 
@@ -192,7 +193,7 @@ def tool_axis(m: pin.Model, ee_frame: str) -> ToolAxis:
     jid = revs[-1]
     d = oMe.translation - data.oMi[jid].translation
     axis_w, how = axes[jid], "the ee frame's offset from the joint"
-    if np.linalg.norm(d) > 0.01 and abs(axes[jid] @ d) < 0.9 * np.linalg.norm(d):
+    if np.linalg.norm(d) > 0.01 and abs(axes[jid] @ d) < 0.3 * np.linalg.norm(d):
         u = d / np.linalg.norm(d)
         roll = next((j for j in reversed(revs) if abs(axes[j] @ u) > 0.99), None)
         jid = roll if roll is not None else jid
