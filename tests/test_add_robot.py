@@ -5,13 +5,14 @@ from __future__ import annotations
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from ravs_joint.cli import main
 from ravs_joint.experiments.add_robot import AddRobotRequest, write_robot
 from ravs_joint.robot import RobotModel
 from ravs_joint.robot.chain import propose_chain, tool_axis, wrist_mount
-from ravs_joint.robot.home import HomeSearch, joint_margins, region_reached
+from ravs_joint.robot.home import HomeSearch, axis_error, joint_margins, region_reached
 from ravs_joint.robot.urdf import lock_joints, parse_urdf, resolve_urdf
 from ravs_joint.sim.run import resolve_config, run_servo
 from ravs_joint.transforms import pose_from_xyzrpy
@@ -96,11 +97,21 @@ def test_tool_axis_points_out_of_the_flange(urdf, ee, axis):
     assert np.linalg.norm(off) == pytest.approx(0.06)                 # beside the flange axis
 
 
+@pytest.mark.parametrize("z", [[0, 0, -1], [0, 0, 1], [1, 0, 0], [0.6, 0, 0.8]])
+def test_axis_error_turns_the_axis_onto_the_goal(z):
+    z, down = np.asarray(z, float), np.array([0.0, 0.0, -1.0])
+    w = axis_error(z, down)
+    R = pin.exp3(w)
+    assert np.allclose(R @ z, down, atol=1e-9)
+    assert np.linalg.norm(w) == pytest.approx(np.arccos(np.clip(z @ down, -1, 1)))
+
+
 @pytest.mark.parametrize("args, words", [
     (["--urdf", str(DATA / "nothing.urdf"), "--default-limits"], "not found"),
     (["--urdf", ARM7, "--ee-frame", "no_such_link", "--default-limits"], "unknown frame 'no_such_link'"),
     (["--urdf", ARM7], "--limits YAML"),
     (["--urdf", ARM7, "--lock", "zz", "--default-limits"], "unknown joint 'zz'"),
+    (["--urdf", "so100", "--ee-frame", "gripper", "--default-limits"], "names several frames"),
 ])
 def test_bad_input_is_exit_2_with_one_line(tmp_path, capsys, args, words):
     out = tmp_path / "r.yaml"

@@ -151,6 +151,9 @@ def propose_chain(full: pin.Model, ee_frame: str | None, lock: Mapping[str, floa
     if not full.existFrame(name):
         names = [f.name for f in full.frames if f.type == pin.FrameType.BODY]
         raise RobotModelError(f"--ee-frame: unknown frame '{name}' (links: {', '.join(names[-8:])})")
+    if sum(f.name == name for f in full.frames) > 1:
+        raise RobotModelError(f"--ee-frame: '{name}' names several frames of the URDF (a link and a joint): "
+                              "choose a link whose name is its own")
     for jname in lock:
         if not full.existJointName(jname):
             raise RobotModelError(f"--lock: unknown joint '{jname}'")
