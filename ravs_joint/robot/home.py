@@ -76,6 +76,7 @@ class HomeResult:
         clearance: least joint clearance from a limit at home, rad (inf if every joint is continuous).
         corners: how many of the region's 8 corners were reached (all of them, or no result).
         tried: candidate homes solved; seconds: time the search took.
+        rejected: reason -> how many candidates it rejected.
     """
 
     angles: np.ndarray
