@@ -188,7 +188,9 @@ def test_a_continuous_joint_without_a_limit_tag_asks_for_a_velocity(tmp_path, ca
     assert "joints.wrist.velocity" in line and "--limits" in line and "inf" not in line, line
     joints["wrist"]["velocity"] = 3.0
     limits.write_text(yaml.safe_dump({"joints": joints}))
-    assert main(["check-robot", "--urdf", str(urdf), "--ee-frame", "l3", "--limits", str(limits)]) == 0   # the fix it names
+    # the fix it names (with a mount that turns the camera down: l3's z axis points up at home)
+    assert main(["check-robot", "--urdf", str(urdf), "--ee-frame", "l3", "--limits", str(limits),
+                 "--camera-mount=0,0,0,3.141592653589793,0,0"]) == 0
 
 
 # --- 8: a duration whose per-tick records cannot fit -----------------------------------------

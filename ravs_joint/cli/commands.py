@@ -30,18 +30,25 @@ def _interrupted(summary: dict[str, Any], duration: float, out: Path, video: boo
 
 
 def cmd_servo(a: argparse.Namespace) -> int:
+    from ..robot import RobotModel
     from ..sim.outputs import VIDEO
     from ..sim.run import resolve_config, run_servo
 
     cfg = resolve_config(**run_kwargs(a))
     out = Path(a.out)
-    summary, _ = run_servo(cfg, out, video=out / VIDEO if a.video else None, interruptible=True)
+    robot = RobotModel.from_config(cfg["robot"])
+    summary, _ = run_servo(cfg, out, robot=robot, video=out / VIDEO if a.video else None, interruptible=True)
+    warning = robot.limit_warning()
+    if warning:   # after the run: a refusal before it stays one line
+        sys.stderr.write(f"ravs-joint servo: warning: {warning}\n")
     if summary["ended"] == "interrupted":
         return _interrupted(summary, cfg["sim"]["duration"], out, a.video and (out / VIDEO).is_file())
     if not a.quiet:
         fe, lr = summary["final_error"], summary["limit_ratios"]
         print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, planner {cfg['planner']['name']}, "
               f"initial {cfg['initial']['dx_mm']:.1f} mm, {cfg['initial']['dy_mm']:.1f} mm, {cfg['initial']['dphi_deg']:.1f} deg")
+        if robot.limits.defaulted:
+            print(f"  limits defaulted (default_limits): {', '.join(robot.limits.defaulted)}")
         print(f"  converged {summary['converged']}  final dx {fe['dx_mm']:.4f} mm  dy {fe['dy_mm']:.4f} mm  "
               f"dphi {fe['dphi_deg']:.4f} deg  ({fe['px']:.3f} px)")
         if not summary["converged"]:
@@ -55,7 +62,9 @@ def cmd_servo(a: argparse.Namespace) -> int:
 
 
 def cmd_check_robot(a: argparse.Namespace) -> int:
+    """Report the robot; exit 2 (after the report) if its home camera does not look down."""
     from ..robot import RobotModel
+    from ..robot.tilt import MAX_TILT_DEG, refuse_tilted
     from ..config import load_named
     from ..sim.resolve import resolve_robot
 
@@ -75,28 +84,44 @@ def cmd_check_robot(a: argparse.Namespace) -> int:
         problems.append("the camera cannot translate in x, y and turn about its optical axis at home")
     if robot.nv < 6:
         problems.append(f"{robot.nv} DoF: camera height and tilt are held only in the least-squares sense")
-    z = np.asarray(info["camera_z_axis"])
-    if abs(z[2]) < 0.99:
-        problems.append(f"camera optical axis at home is {np.degrees(np.arccos(min(1.0, abs(z[2])))):.1f} deg from vertical")
+    tilt = robot.home_tilt()
+    if tilt.total > MAX_TILT_DEG:
+        problems.append(f"camera optical axis at home is tilted {tilt.text()}, more than {MAX_TILT_DEG:g} deg: servo refuses it")
+    warning = robot.limit_warning()
+    if warning:
+        problems.append(warning)
     info["problems"] = problems
     info["limits"] = {n: {"velocity": float(v), "acceleration": float(ac), "jerk": float(j), "lower": float(lo), "upper": float(hi)}
                       for n, v, ac, j, lo, hi in zip(lim.names, lim.velocity, lim.acceleration, lim.jerk, lim.lower, lim.upper)}
     if a.json:
         print(json.dumps(info, indent=2))
-        return EXIT_OK
+    else:
+        _print_robot_report(info, robot)
+    if warning and tilt.total <= MAX_TILT_DEG:   # one line on stderr either way
+        sys.stderr.write(f"ravs-joint check-robot: warning: {warning}\n")
+    refuse_tilted(tilt, robot.name)
+    return EXIT_OK
+
+
+def _print_robot_report(info: dict[str, Any], robot: Any) -> None:
+    """check-robot's report as text: ``info`` from :meth:`RobotModel.describe` with its problems."""
+    lim = robot.limits
     print(f"robot {info['name']}  ({info['urdf']})")
     print(f"  DoF {info['dof']} (nq {info['nq']}), ee frame {info['ee_frame']}")
     print(f"  {'joint':<24}{'home':>9}{'lower':>9}{'upper':>9}{'vel':>8}{'acc':>8}{'jerk':>9}")
     for n, h in zip(lim.names, robot.home_angles):
         L = info["limits"][n]
         print(f"  {n:<24}{h:>9.4f}{L['lower']:>9.3f}{L['upper']:>9.3f}{L['velocity']:>8.3f}{L['acceleration']:>8.2f}{L['jerk']:>9.1f}")
-    p, zc = info["camera_position"], info["camera_z_axis"]
+    if lim.defaulted:
+        print(f"  limits defaulted (default_limits: acceleration = 2 x velocity /s, jerk = 10 x acceleration /s): "
+              f"{', '.join(lim.defaulted)}")
+    p, zc, g = info["camera_position"], info["camera_z_axis"], info["gravity"]
     print(f"  camera at home: position ({p[0]:.4f}, {p[1]:.4f}, {p[2]:.4f}) m, optical axis ({zc[0]:.3f}, {zc[1]:.3f}, {zc[2]:.3f})")
+    print(f"  camera tilt at home: {robot.home_tilt().text()}, gravity ({g[0]:g}, {g[1]:g}, {g[2]:g})")
     print(f"  camera Jacobian at home: condition number {info['jacobian_condition']:.2f}, sigma_min {info['jacobian_sigma_min']:.4f}")
-    print("  problems: " + ("none" if not problems else ""))
-    for pr in problems:
+    print("  problems: " + ("none" if not info["problems"] else ""))
+    for pr in info["problems"]:
         print(f"    - {pr}")
-    return EXIT_OK
 
 
 def cmd_demo(a: argparse.Namespace) -> int:

@@ -37,8 +37,13 @@ def robot_args(p: argparse.ArgumentParser) -> None:
     g.add_argument("--home-q", help="home joint values Q1,..,Qn (rad, one per joint after locking); "
                                     "write --home-q=-1.5,... when the first value is negative")
     g.add_argument("--camera-mount", help="camera optical frame in the ee frame: X,Y,Z,ROLL,PITCH,YAW (m, rad)")
-    g.add_argument("--limits", help="limits YAML: joints: {NAME: {velocity, acceleration, jerk}}")
+    g.add_argument("--limits", help="limits YAML: joints: {NAME: {velocity, acceleration, jerk}}, and optionally "
+                                    "default_limits: true")
     g.add_argument("--lock", help="joints to lock: J1,J2 or J1=POS,J2=POS (rad or m)")
+    g.add_argument("--default-limits", action="store_true",
+                   help="a joint without an acceleration or jerk limit gets the documented defaults (acceleration = "
+                        "2 x velocity /s, jerk = 10 x acceleration /s); each value defaulted is named in the output "
+                        "and in run.json's robot_info.limits_defaulted")
 
 
 def duration_help(default: str) -> str:
@@ -75,7 +80,7 @@ def fault_arg(p: argparse.ArgumentParser, every: str = "") -> None:
 def robot_kwargs(a: argparse.Namespace) -> dict[str, Any]:
     """The robot options of a parsed command line, as :func:`~ravs_joint.sim.resolve.resolve_robot` takes them."""
     return dict(robot=a.robot, urdf=a.urdf, ee_frame=a.ee_frame, home_q=a.home_q, camera_mount=a.camera_mount,
-                limits=a.limits, lock=a.lock)
+                limits=a.limits, lock=a.lock, default_limits=a.default_limits)
 
 
 def run_kwargs(a: argparse.Namespace) -> dict[str, Any]:

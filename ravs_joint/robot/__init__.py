@@ -2,6 +2,7 @@
 
 * :mod:`.urdf`: resolving a URDF source, parsing it, locking joints, the joint kinds;
 * :mod:`.limits`: :class:`JointLimits` and the merging of the URDF's limits with the YAML's;
+* :mod:`.tilt`: the home camera's tilt from straight down (gravity), refused above 2 deg;
 * :mod:`.model`: :class:`RobotModel` (construction, home check, kinematics, ``describe``).
 
 Every name of the former single module ``ravs_joint.robot`` is importable from here.

@@ -21,6 +21,9 @@ from ..errors import RobotModelError
 #: acceleration = DEFAULT_ACCEL_PER_VEL * velocity (1/s), jerk = DEFAULT_JERK_PER_ACCEL * acceleration (1/s).
 DEFAULT_ACCEL_PER_VEL = 2.0
 DEFAULT_JERK_PER_ACCEL = 10.0
+#: rad/s: a URDF velocity limit above this on a revolute joint is implausible for an arm (pybullet's
+#: iiwa gives 10 rad/s on every joint) and is warned about unless the robot config documents it.
+PLAUSIBLE_ARM_VELOCITY = 2.0 * np.pi
 
 _KEYS = ("velocity", "acceleration", "jerk", "lower", "upper")
 
@@ -36,6 +39,10 @@ class JointLimits:
         jerk: rad/s³.
         lower, upper: position range, rad (``-inf``/``+inf`` for continuous joints).
         continuous: True where the joint is continuous (no position limit).
+        defaulted: the values the documented defaults gave (``default_limits``), each
+            ``"JOINT.KIND = VALUE UNIT"``, in model order.
+        fast_urdf_velocity: the revolute joints whose velocity limit came from the URDF and is
+            above :data:`PLAUSIBLE_ARM_VELOCITY`, each ``"JOINT = VALUE rad/s"``.
     """
 
     names: tuple[str, ...]
@@ -45,6 +52,8 @@ class JointLimits:
     lower: np.ndarray
     upper: np.ndarray
     continuous: np.ndarray
+    defaulted: tuple[str, ...] = ()
+    fast_urdf_velocity: tuple[str, ...] = ()
 
     @property
     def n(self) -> int:
@@ -70,6 +79,8 @@ def merge_limits(m: pin.Model, names: Sequence[str], kinds: Sequence[str],
     vel, acc, jerk = np.zeros(n), np.zeros(n), np.zeros(n)
     lo, hi = np.full(n, -np.inf), np.full(n, np.inf)
     cont = np.zeros(n, dtype=bool)
+    defaulted: list[str] = []
+    fast: list[str] = []
     for i, (jname, kind) in enumerate(zip(names, kinds)):
         joint = m.joints[m.getJointId(jname)]
         entry = dict(overrides.get(jname, {}) or {})
@@ -77,15 +88,29 @@ def merge_limits(m: pin.Model, names: Sequence[str], kinds: Sequence[str],
         if bad:
             raise RobotModelError(f"limits of joint '{jname}': unknown key(s) {', '.join(bad)} ({', '.join(_KEYS)})")
         vel[i] = _velocity_limit(entry, jname, kind, float(m.velocityLimit[joint.idx_v]))
+        if kind != "prismatic" and "velocity" not in entry and vel[i] > PLAUSIBLE_ARM_VELOCITY:
+            fast.append(f"{jname} = {vel[i]:.4g} rad/s")
+        unit = "m/s" if kind == "prismatic" else "rad/s"
         acc[i] = _derivative_limit(entry, jname, "acceleration", "rad/s^2", default_limits, DEFAULT_ACCEL_PER_VEL * vel[i])
         jerk[i] = _derivative_limit(entry, jname, "jerk", "rad/s^3", default_limits, DEFAULT_JERK_PER_ACCEL * acc[i])
+        defaulted += [f"{jname}.{what} = {value:.4g} {unit}^{power}" for what, value, power in
+                      (("acceleration", acc[i], 2), ("jerk", jerk[i], 3)) if what not in entry]
         if kind == "continuous":
             cont[i] = True
             if "lower" in entry or "upper" in entry:
                 raise RobotModelError(f"joint '{jname}' is continuous: it has no position limits to set")
         else:
             lo[i], hi[i] = _position_range(m, joint, jname, entry)
-    return JointLimits(tuple(names), vel, acc, jerk, lo, hi, cont)
+    return JointLimits(tuple(names), vel, acc, jerk, lo, hi, cont, tuple(defaulted), tuple(fast))
+
+
+def velocity_warning(limits: JointLimits, robot_name: str) -> str | None:
+    """One line warning of the URDF velocity limits above :data:`PLAUSIBLE_ARM_VELOCITY`, or None."""
+    if not limits.fast_urdf_velocity:
+        return None
+    return (f"robot {robot_name}: URDF velocity limit(s) above 2 pi rad/s, implausible for an arm joint: "
+            f"{', '.join(limits.fast_urdf_velocity)}; give the real ones as joints.NAME.velocity in the limits YAML "
+            "(--limits), or document them in the robot config's limits_source")
 
 
 def _position_range(m: pin.Model, joint: Any, jname: str, entry: Mapping[str, Any]) -> tuple[float, float]:

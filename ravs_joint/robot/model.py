@@ -34,7 +34,8 @@ import pinocchio as pin
 from ..config import boolean
 from ..errors import ConfigError, RobotModelError
 from ..transforms import pose_from_xyzrpy
-from .limits import JointLimits, merge_limits
+from .limits import JointLimits, merge_limits, velocity_warning
+from .tilt import Tilt, camera_tilt, gravity_direction
 from .urdf import joint_table, lock_joints, parse_urdf, resolve_urdf
 
 CAMERA_FRAME = "camera"
@@ -60,6 +61,10 @@ class RobotModel:
         default_limits: opt into the documented default acceleration and jerk limits
             (``DEFAULT_ACCEL_PER_VEL``, ``DEFAULT_JERK_PER_ACCEL``) for joints that have none.
         name: a label for messages and reports.
+        gravity: the direction of gravity in the base frame (3 numbers; None: −z), which the
+            camera must look along at home (:mod:`.tilt`).
+        limits_documented: the robot config documents its limits (``limits_source``): its URDF
+            velocities are not warned about (:meth:`limit_warning`).
 
     Raises:
         RobotModelError: the URDF cannot be parsed, a frame or joint is unknown, a limit is
@@ -81,9 +86,13 @@ class RobotModel:
         home: Sequence[float] | None = None,
         default_limits: bool = False,
         name: str | None = None,
+        gravity: Sequence[float] | None = None,
+        limits_documented: bool = False,
     ) -> None:
         self.urdf_path = resolve_urdf(urdf)
         self.name = name or self.urdf_path.stem
+        self.gravity = gravity_direction(gravity)
+        self.limits_documented = limits_documented
         self.model = lock_joints(parse_urdf(self.urdf_path), dict(lock or {}), self.urdf_path.name)
         m = self.model
         if not m.existFrame(ee_frame):
@@ -96,6 +105,9 @@ class RobotModel:
         self.camera_mount = _mount_pose(camera_mount)
         ee_id = m.getFrameId(ee_frame)
         ee = m.frames[ee_id]
+        if m.existFrame(CAMERA_FRAME):
+            raise RobotModelError(f"{self.urdf_path.name} already has a frame named '{CAMERA_FRAME}': the camera frame "
+                                  "needs that name (rename the URDF's link or joint)")
         self.camera_frame_id = m.addFrame(
             pin.Frame(CAMERA_FRAME, ee.parentJoint, ee_id, ee.placement * self.camera_mount, pin.FrameType.OP_FRAME))
         self._q_shape = (m.nq,)
@@ -164,7 +176,17 @@ class RobotModel:
             raise RobotModelError("robot config: 'joints' must map joint names to {velocity, acceleration, jerk}")
         default_limits = boolean(cfg.get("default_limits", False), "robot.default_limits")
         return cls(cfg["urdf"], cfg["ee_frame"], camera_mount=cfg.get("camera_mount"), lock=cfg.get("lock") or {},
-                   joint_limits=joints, home=cfg.get("home_q"), default_limits=default_limits, name=cfg.get("name"))
+                   joint_limits=joints, home=cfg.get("home_q"), default_limits=default_limits, name=cfg.get("name"),
+                   gravity=cfg.get("gravity"), limits_documented=bool(cfg.get("limits_source")))
+
+    def home_tilt(self) -> Tilt:
+        """The home camera's optical axis (+z) from straight down (along :attr:`gravity`), deg."""
+        return camera_tilt(self.camera_pose(self.home_q).rotation[:, 2], self.gravity)
+
+    def limit_warning(self) -> str | None:
+        """One line on the URDF velocity limits implausible for an arm (above 2π rad/s), unless
+        the robot config documents its limits; None when there is nothing to say."""
+        return None if self.limits_documented else velocity_warning(self.limits, self.name)
 
     # ------------------------------------------------------------------ kinematics
     @property
@@ -254,6 +276,9 @@ class RobotModel:
             "home_q": self.home_angles.tolist(),
             "camera_position": pose.translation.tolist(),
             "camera_z_axis": pose.rotation[:, 2].tolist(),
+            "gravity": self.gravity.tolist(),
+            "camera_tilt_deg": camera_tilt(pose.rotation[:, 2], self.gravity).as_dict(),
+            "limits_defaulted": list(self.limits.defaulted),
             "jacobian_condition": float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf"),
             "jacobian_sigma_min": float(sv[-1]),
         }

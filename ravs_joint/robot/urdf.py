@@ -143,7 +143,13 @@ def lock_joints(full: pin.Model, lock: Mapping[str, float | None], urdf_name: st
             raise RobotModelError(f"--lock: position {v} of '{jname}' is outside its range [{lo}, {hi}]")
         q_ref[joint.idx_q] = v
         ids.append(jid)
-    return pin.buildReducedModel(full, ids, q_ref)
+    try:
+        return pin.buildReducedModel(full, ids, q_ref)
+    except (ValueError, RuntimeError) as exc:   # e.g. a root link named 'universe': "Several frames match"
+        detail = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise RobotModelError(f"--lock: Pinocchio cannot lock {', '.join(lock)} in {urdf_name}: {detail}"
+                              + (" (a link named 'universe' clashes with Pinocchio's own root frame: rename it)"
+                                 if any(f.name == "universe" for f in full.frames[1:]) else "")) from None
 
 
 def joint_table(m: pin.Model) -> tuple[tuple[str, ...], tuple[str, ...]]:

@@ -23,6 +23,7 @@ from ..errors import ConfigError
 from ..perception import load_detector
 from ..planning import ImageGoal, ServoFrontEnd, ServoParams, make_planner
 from ..robot import RobotModel
+from ..robot.tilt import refuse_tilted
 from ..servo.vicinity import LoopDelay, auto_vicinity_px, auto_vicinity_rad
 from .clutter import layout
 from .fault_home import near_limit_home, near_singular_home
@@ -78,8 +79,12 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     Raises:
         ConfigError: a value that only the built parts can judge (a duration whose records do not
             fit for this robot, the object outside the image).
+        RobotModelError: the robot's home camera does not look down (:mod:`ravs_joint.robot.tilt`):
+            the table would be placed wherever it looks.
     """
-    robot = fault_start(spec, robot or RobotModel.from_config(spec.robot.config))
+    robot = robot or RobotModel.from_config(spec.robot.config)
+    refuse_tilted(robot.home_tilt(), robot.name)
+    robot = fault_start(spec, robot)
     check_duration(spec.sim.duration, spec.sim.T_R, robot.nv)
     camera, task, ini = spec.camera, spec.task, spec.initial
     target_px = spec.target_px

@@ -14,7 +14,7 @@ import math
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
-from ..config import apply_overrides, check_keys, deep_merge, file_kind, load_named, load_yaml
+from ..config import apply_overrides, boolean, check_keys, deep_merge, file_kind, load_named, load_yaml
 from ..errors import ConfigError
 from ..initial import parse_initial
 from ..servo.task import TASK_KEYS
@@ -22,7 +22,8 @@ from .faults import parse_faults
 from .spec import SCENES
 
 _ROBOT_KEYS = {"name", "description", "urdf", "ee_frame", "lock", "camera_mount", "home_q", "T_R", "joints",
-               "limits_source", "cartesian", "servo", "default_limits"}
+               "limits_source", "cartesian", "servo", "default_limits", "gravity"}
+_LIMITS_KEYS = ("joints", "default_limits")
 
 
 def _floats(text: str, n: int | None, what: str) -> list[float]:
@@ -50,8 +51,16 @@ def _parse_lock(text: str) -> dict[str, float | None]:
 
 def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: str | None = None,
                   home_q: str | None = None, camera_mount: str | None = None, limits: str | None = None,
-                  lock: str | None = None, defaults: Mapping[str, Any] | None = None) -> dict[str, Any]:
-    """The ``robot`` section from ``--robot NAME`` or ``--urdf PATH --ee-frame FRAME ...``."""
+                  lock: str | None = None, defaults: Mapping[str, Any] | None = None,
+                  default_limits: bool = False) -> dict[str, Any]:
+    """The ``robot`` section from ``--robot NAME`` or ``--urdf PATH --ee-frame FRAME ...``.
+
+    ``defaults``' ``robot_defaults`` (controller period, Cartesian limits) fill in what the robot
+    config does not say, a ``--robot`` YAML as a ``--urdf``. ``default_limits`` is
+    ``--default-limits``: it opts into the documented acceleration and jerk defaults, as
+    ``default_limits: true`` in the robot config or in the ``--limits`` file does (the limits
+    file's value, when it gives one, wins over the robot config's; the flag over both).
+    """
     defaults = defaults or {}
     if (robot is None) == (urdf is None):
         raise ConfigError("give either --robot NAME or --urdf PATH (with --ee-frame)")
@@ -63,8 +72,8 @@ def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: s
             raise ConfigError("--urdf needs --ee-frame FRAME")
         cfg = {"name": Path(urdf).stem, "urdf": str(Path(urdf).expanduser().resolve()) if file_kind(urdf, "--urdf") else urdf,
                "lock": {}, "joints": {}}
-        cfg.update(deep_merge({}, defaults.get("robot_defaults", {})))
     check_keys(cfg, _ROBOT_KEYS, f"robot config '{cfg.get('name')}'")
+    cfg = deep_merge(defaults.get("robot_defaults", {}), cfg)
     if ee_frame:
         cfg["ee_frame"] = ee_frame
     if home_q:
@@ -74,17 +83,28 @@ def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: s
     if lock:
         cfg["lock"] = {**(cfg.get("lock") or {}), **_parse_lock(lock)}
     if limits:
-        extra = load_yaml(limits, what="limits file").get("joints")
-        if not isinstance(extra, dict) or not all(isinstance(v, dict) for v in extra.values()):
-            raise ConfigError(f"limits file {limits}: expected 'joints: {{NAME: {{velocity, acceleration, jerk}}}}'")
-        joints = dict(cfg.get("joints") or {})
-        for name, entry in extra.items():
-            joints[name] = {**(joints.get(name) or {}), **entry}
-        cfg["joints"] = joints
+        _merge_limits_file(cfg, limits)
     cfg.setdefault("camera_mount", [0.0] * 6)
     cfg.setdefault("home_q", None)
     cfg.setdefault("default_limits", False)
+    if default_limits:
+        cfg["default_limits"] = True
     return cfg
+
+
+def _merge_limits_file(cfg: dict[str, Any], limits: str) -> None:
+    """Merge the ``--limits`` file (``joints``, ``default_limits``) into the robot section ``cfg``."""
+    doc = load_yaml(limits, what="limits file")
+    check_keys(doc, _LIMITS_KEYS, f"limits file {limits}")
+    extra = doc.get("joints", {} if "default_limits" in doc else None)
+    if not isinstance(extra, dict) or not all(isinstance(v, dict) for v in extra.values()):
+        raise ConfigError(f"limits file {limits}: expected 'joints: {{NAME: {{velocity, acceleration, jerk}}}}'")
+    joints = dict(cfg.get("joints") or {})
+    for name, entry in extra.items():
+        joints[name] = {**(joints.get(name) or {}), **entry}
+    cfg["joints"] = joints
+    if "default_limits" in doc:
+        cfg["default_limits"] = boolean(doc["default_limits"], f"limits file {limits}: default_limits")
 
 
 def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_frame: str | None = None,
@@ -92,7 +112,7 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
                    lock: str | None = None, camera: str = "d435", task: str = "dsub", scene: str = "normal",
                    initial: str = "large", index: int = 0, planner: str | None = None, detector: str | None = None,
                    duration: float | None = None, seed: int | None = None, overrides: Sequence[str] = (),
-                   faults: Sequence[str] | None = None) -> dict[str, Any]:
+                   faults: Sequence[str] | None = None, default_limits: bool = False) -> dict[str, Any]:
     """The full configuration of one run, from command-line style arguments (``faults``: the
     ``--fault`` specs, :mod:`.faults`).
 
@@ -100,7 +120,8 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
         ConfigError: any input problem, named.
     """
     base = load_named("planner", "default")
-    cfg: dict[str, Any] = {"robot": resolve_robot(robot, urdf, ee_frame, home_q, camera_mount, limits, lock, base)}
+    cfg: dict[str, Any] = {"robot": resolve_robot(robot, urdf, ee_frame, home_q, camera_mount, limits, lock, base,
+                                                         default_limits)}
     cfg["camera"] = load_named("cameras", camera)
     cfg["camera"].setdefault("name", Path(camera).stem)
     cfg["task"] = load_named("tasks", task)
