@@ -240,6 +240,14 @@ def test_a_root_link_named_universe_with_lock_is_one_line(tmp_path, capsys):
     assert "--lock" in line and "universe" in line and "rename" in line, line
 
 
+def test_a_root_link_named_universe_as_the_ee_frame_is_the_link(tmp_path, capsys):
+    """Pinocchio's root frame is also named universe: getFrameId raised 'Several frames match'."""
+    urdf = arm4_urdf(tmp_path, root="universe")
+    robot = RobotModel(urdf, "universe", default_limits=True)
+    assert robot.frame_pose(robot.home_q, "l1").translation[2] == pytest.approx(0.1)
+    assert robot.camera_pose(robot.home_q).translation == pytest.approx([0.0, 0.0, 0.0])
+
+
 def test_a_urdf_frame_named_camera_is_one_line(tmp_path, capsys):
     urdf = arm4_urdf(tmp_path)
     urdf.write_text(urdf.read_text().replace('"finger"', '"camera"'))

@@ -103,7 +103,7 @@ class RobotModel:
         if m.nv < MIN_DOF:
             raise RobotModelError(f"{self.name}: {m.nv} DoF after locking; the task needs at least {MIN_DOF} (x, y, yaw)")
         self.camera_mount = _mount_pose(camera_mount)
-        ee_id = m.getFrameId(ee_frame)
+        ee_id = _frame_id(m, ee_frame, self.urdf_path.name)
         ee = m.frames[ee_id]
         if m.existFrame(CAMERA_FRAME):
             raise RobotModelError(f"{self.urdf_path.name} already has a frame named '{CAMERA_FRAME}': the camera frame "
@@ -282,6 +282,18 @@ class RobotModel:
             "jacobian_condition": float(sv[0] / sv[-1]) if sv[-1] > 0 else float("inf"),
             "jacobian_sigma_min": float(sv[-1]),
         }
+
+
+def _frame_id(m: pin.Model, name: str, urdf_name: str) -> int:
+    """The id of the frame ``name`` of ``m``: the link's when a joint or Pinocchio's root frame
+    (``universe``) has the same name, else a refusal (``pin.Model.getFrameId`` raises then)."""
+    ids = [i for i, f in enumerate(m.frames) if f.name == name]
+    if len(ids) > 1:
+        ids = [i for i in ids if m.frames[i].type == pin.FrameType.BODY]
+    if len(ids) != 1:
+        raise RobotModelError(f"ee frame '{name}' is ambiguous in {urdf_name}: several frames of that name and none "
+                              "or several of them a link; rename them in the URDF")
+    return ids[0]
 
 
 def _mount_pose(camera_mount: pin.SE3 | Sequence[float] | None) -> pin.SE3:
