@@ -561,9 +561,9 @@ def _option_values(m: Media) -> dict[str, list[str]]:
 COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], tuple[str, ...]]] = {
     ("servo",): (("--robot", "--urdf", "--ee-frame", "--home-q", "--camera-mount", "--limits", "--lock", "--camera",
                   "--task", "--scene", "--initial", "--index", "--planner", "--detector", "--duration", "--seed", "--set"),
-                 ("--video", "--quiet")),
+                 ("--video", "--quiet", "--default-limits")),
     ("check-robot",): (("--robot", "--urdf", "--ee-frame", "--home-q", "--camera-mount", "--limits", "--lock"),
-                       ("--json",)),
+                       ("--json", "--default-limits")),
     ("detect",): (("--video", "--images", "--model", "--task", "--fps"), ("--quiet",)),
     ("bench", "paper"): (("--planners", "--config", "--jobs", "--indices", "--duration", "--seed", "--set"),
                          ("--quick", "--quiet")),

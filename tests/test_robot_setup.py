@@ -157,6 +157,19 @@ def test_an_implausible_urdf_velocity_is_warned_about_in_one_line(tmp_path, caps
     assert code == 0 and err == "", err     # 6 rad/s: below 2 pi
 
 
+def test_servo_warns_about_an_implausible_urdf_velocity_in_one_line(tmp_path, capsys):
+    a = arm7_args()
+    urdf = tmp_path / "arm7_fast.urdf"
+    text = Path(a["urdf"]).read_text()
+    urdf.write_text(text.replace('velocity="3.0"', 'velocity="10.0"'))
+    code, out, err = run(capsys, "servo", "--urdf", urdf, "--ee-frame", "flange", f"--home-q={a['home_q']}",
+                         f"--camera-mount={a['camera_mount']}", "--limits", a["limits"], "--out", tmp_path / "out", *SHORT)
+    assert code == 0, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("ravs-joint servo: warning: ") and " = 10 rad/s" in lines[0], err
+    assert "limits defaulted" not in out, out     # every value given: nothing defaulted, no line
+
+
 def test_a_documented_fast_robot_is_not_warned_about(capsys):
     robot = RobotModel.from_config(resolve_robot(robot="lrmate200id7l"))
     assert robot.limits.fast_urdf_velocity and robot.limit_warning() is None   # its limits_source documents them

@@ -69,9 +69,9 @@ def camera_tilt(axis: np.ndarray, gravity: np.ndarray) -> Tilt:
     h1 = first - (first @ gravity) * gravity
     h1 /= np.linalg.norm(h1)
     h2 = np.cross(-gravity, h1)         # up x h1: base y for the default gravity
-    total = float(np.degrees(np.arccos(np.clip(down, -1.0, 1.0))))
     lean = np.array([z @ h1, z @ h2])
     norm = float(np.linalg.norm(lean))
+    total = float(np.degrees(np.arctan2(norm, down)))     # not arccos(down): exact for small tilts too
     lean = lean / norm if norm > 1e-12 else np.array([1.0 if down < 0 else 0.0, 0.0])
     return Tilt(total, float(total * lean[0]), float(total * lean[1]))
 
