@@ -126,3 +126,40 @@ def test_no_urdf_is_a_usage_error(tmp_path, capsys):
         main(["add-robot", "--default-limits", "--out", str(tmp_path / "r.yaml")])
     assert exc.value.code == 2
     assert len(capsys.readouterr().err.strip().splitlines()) == 1
+
+
+def test_a_continuous_joint_is_locked_at_an_angle_and_its_wheels_leave_the_servoed_model():
+    """TIAGo's wheels are continuous joints (cos, sin): they were refused by --lock ("2
+    configuration values") and stayed in the servoed model as zero Jacobian columns."""
+    import math
+    import pinocchio as pin
+    from ravs_joint.robot.chain import propose_chain
+    from ravs_joint.robot.urdf import lock_joints, parse_urdf, resolve_urdf
+    path = resolve_urdf("tiago_no_hand")
+    full = parse_urdf(path)
+    wheels = [n for n in full.names[1:] if full.joints[full.getJointId(n)].nq == 2]
+    assert wheels
+    m = lock_joints(full, {w: 0.7 for w in wheels}, path.name)
+    assert m.nv == full.nv - len(wheels) and m.nq == full.nq - 2 * len(wheels)
+    # the locked angle is where the wheel stays: a child frame of the wheel turned by 0.7 rad
+    child = next(f.name for f in full.frames if f.parentJoint == full.getJointId(wheels[0]) and f.type == pin.FrameType.BODY)
+    q = pin.neutral(full)
+    j = full.joints[full.getJointId(wheels[0])]
+    q[j.idx_q:j.idx_q + 2] = (math.cos(0.7), math.sin(0.7))
+    d_full, d_m = full.createData(), m.createData()
+    pin.framesForwardKinematics(full, d_full, q)
+    pin.framesForwardKinematics(m, d_m, pin.neutral(m))
+    assert np.allclose(d_full.oMf[full.getFrameId(child)].rotation, d_m.oMf[m.getFrameId(child)].rotation, atol=1e-12)
+    chain = propose_chain(full, None, {})
+    assert set(wheels) <= set(chain.lock)
+
+
+def test_a_prismatic_joint_is_measured_in_metres_by_check_robot(tmp_path, capsys):
+    """TIAGo's torso lift (a 0.35 m stroke) 0.166 m from its limit was reported as '0.166 rad
+    from a position limit' against the 0.3-rad threshold of a revolute joint."""
+    out = tmp_path / "tiago.yaml"
+    assert main(["add-robot", "--urdf", "tiago_no_hand", "--default-limits", "--out", str(out)]) == 0
+    capsys.readouterr()
+    assert main(["check-robot", "--robot", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "torso_lift_joint is" not in text and "problems: none" in text, text

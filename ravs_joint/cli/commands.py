@@ -74,9 +74,12 @@ def cmd_check_robot(a: argparse.Namespace) -> int:
     lim = robot.limits
     problems = []
     clearance = np.minimum(robot.home_angles - lim.lower, lim.upper - robot.home_angles)
-    for name, c in zip(lim.names, clearance):
-        if np.isfinite(c) and c < 0.3:
-            problems.append(f"joint {name} is {c:.3f} rad from a position limit at home")
+    span = lim.upper - lim.lower
+    for name, kind, c, r in zip(lim.names, robot.joint_kinds, clearance, span):
+        # 0.3 rad for a revolute joint; a prismatic one in metres, the same share of its stroke (at most 5 cm)
+        near, unit = (min(0.05, 0.15 * r), "m") if kind == "prismatic" else (0.3, "rad")
+        if np.isfinite(c) and c < near:
+            problems.append(f"joint {name} is {c:.3f} {unit} from a position limit at home")
     if info["jacobian_condition"] > 100:
         problems.append(f"camera Jacobian condition number {info['jacobian_condition']:.1f} at home: near a singularity")
     J = robot.camera_jacobian(robot.home_q)

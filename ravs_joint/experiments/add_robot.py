@@ -30,7 +30,7 @@ from ..robot.home import HomeResult, HomeSearch, search_home
 from ..robot.limits import DEFAULT_ACCEL_PER_VEL, DEFAULT_JERK_PER_ACCEL
 from ..robot.urdf import lock_joints, parse_urdf, resolve_urdf
 from ..servo.task import TaskSpec
-from ..sim.resolve import _parse_lock, resolve_robot
+from ..sim.resolve import parse_lock, resolve_robot
 
 
 @dataclass(frozen=True)
@@ -93,7 +93,7 @@ def add_robot(req: AddRobotRequest) -> AddRobotResult:
     wd = task.distance(cam_name)
     path = resolve_urdf(req.urdf)
     full = parse_urdf(path)
-    chain = propose_chain(full, req.ee_frame, _parse_lock(req.lock) if req.lock else {})
+    chain = propose_chain(full, req.ee_frame, parse_lock(req.lock) if req.lock else {})
     axis = tool_axis(lock_joints(full, chain.lock, path.name), chain.ee_frame)
     cfg = resolve_robot(urdf=_urdf_text(req.urdf), ee_frame=chain.ee_frame, limits=req.limits, defaults=base)
     cfg.update(name=req.name, lock=chain.lock, camera_mount=wrist_mount(axis.axis), default_limits=bool(req.default_limits))

@@ -132,6 +132,8 @@ def _frame_rank(m: pin.Model, fid: int) -> tuple[int, bool, int, int]:
 def _lock_value(m: pin.Model, jid: int) -> float:
     """Where :func:`.urdf.lock_joints` puts a joint given without a position: 0, or the middle of its range."""
     j = m.joints[jid]
+    if j.nq == 2 and j.nv == 1:          # continuous: locked at angle 0
+        return 0.0
     lo, hi = float(m.lowerPositionLimit[j.idx_q]), float(m.upperPositionLimit[j.idx_q])
     return 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
 
@@ -164,7 +166,7 @@ def propose_chain(full: pin.Model, ee_frame: str | None, lock: Mapping[str, floa
     auto = []
     for jid in range(1, full.njoints):
         jname = full.names[jid]
-        if jid not in moving and jname not in out and full.joints[jid].nq == 1:
+        if jid not in moving and jname not in out and full.joints[jid].nv == 1:   # 1-DoF: revolute, prismatic, continuous
             out[jname] = _lock_value(full, jid)
             auto.append(jname)
     grippers = tuple(k for k in out if _is_gripper(full, full.getJointId(k)))

@@ -190,6 +190,11 @@ class RobotModel:
 
     # ------------------------------------------------------------------ kinematics
     @property
+    def joint_kinds(self) -> tuple[str, ...]:
+        """The kind of each joint after locking, in model order: ``revolute``, ``prismatic`` or ``continuous``."""
+        return self._kinds
+
+    @property
     def nq(self) -> int:
         return self.model.nq
 

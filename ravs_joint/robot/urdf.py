@@ -14,6 +14,7 @@ Every refusal is one line (:class:`RobotModelError`).
 from __future__ import annotations
 
 import contextlib
+import math
 import os
 import tempfile
 from pathlib import Path
@@ -116,11 +117,12 @@ def parse_urdf(path: Path) -> pin.Model:
 
 def lock_joints(full: pin.Model, lock: Mapping[str, float | None], urdf_name: str) -> pin.Model:
     """``full`` without the joints of ``lock`` (joint name -> position, rad or m; None: 0, or the
-    middle of a range without 0), which are fixed at their positions.
+    middle of a range without 0), which are fixed at their positions. A continuous joint (two
+    configuration values, cos and sin) is locked at an angle (rad, any value; None: 0).
 
     Raises:
-        RobotModelError: a joint is unknown or not 1-DoF, or its position is not a number or
-            outside its range. ``urdf_name`` names the file in the messages.
+        RobotModelError: a joint is unknown or has more than one DoF, or its position is not a
+            number or outside its range. ``urdf_name`` names the file in the messages.
     """
     if not lock:
         return full
@@ -130,18 +132,24 @@ def lock_joints(full: pin.Model, lock: Mapping[str, float | None], urdf_name: st
             raise RobotModelError(f"--lock: unknown joint '{jname}' in {urdf_name}")
         jid = full.getJointId(jname)
         joint = full.joints[jid]
-        if joint.nq != 1:
-            raise RobotModelError(f"--lock: joint '{jname}' has {joint.nq} configuration values; only 1-DoF joints can be locked")
-        lo, hi = float(full.lowerPositionLimit[joint.idx_q]), float(full.upperPositionLimit[joint.idx_q])
+        continuous = joint.nq == 2 and joint.nv == 1          # revolute unbounded: (cos, sin)
+        if joint.nq != 1 and not continuous:
+            raise RobotModelError(f"--lock: joint '{jname}' has {joint.nq} configuration values and {joint.nv} DoF; "
+                                  "only 1-DoF joints can be locked")
+        lo, hi = (-math.inf, math.inf) if continuous else (float(full.lowerPositionLimit[joint.idx_q]),
+                                                           float(full.upperPositionLimit[joint.idx_q]))
         if value is None:  # no position given: 0 if the range allows, else its middle
             value = 0.0 if lo <= 0.0 <= hi else 0.5 * (lo + hi)
         try:
             v = float(value)
         except (TypeError, ValueError):
             raise RobotModelError(f"lock position of '{jname}' must be a number, got {value!r}") from None
-        if not (lo <= v <= hi):
+        if not (lo <= v <= hi) or not math.isfinite(v):
             raise RobotModelError(f"--lock: position {v} of '{jname}' is outside its range [{lo}, {hi}]")
-        q_ref[joint.idx_q] = v
+        if continuous:
+            q_ref[joint.idx_q:joint.idx_q + 2] = (math.cos(v), math.sin(v))
+        else:
+            q_ref[joint.idx_q] = v
         ids.append(jid)
     try:
         return pin.buildReducedModel(full, ids, q_ref)

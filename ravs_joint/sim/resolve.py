@@ -38,7 +38,7 @@ def _floats(text: str, n: int | None, what: str) -> list[float]:
     return vals
 
 
-def _parse_lock(text: str) -> dict[str, float | None]:
+def parse_lock(text: str) -> dict[str, float | None]:
     lock: dict[str, float | None] = {}
     for item in filter(None, (s.strip() for s in text.split(","))):
         name, _, value = item.partition("=")
@@ -81,7 +81,7 @@ def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: s
     if camera_mount:
         cfg["camera_mount"] = _floats(camera_mount, 6, "--camera-mount")
     if lock:
-        cfg["lock"] = {**(cfg.get("lock") or {}), **_parse_lock(lock)}
+        cfg["lock"] = {**(cfg.get("lock") or {}), **parse_lock(lock)}
     if limits:
         _merge_limits_file(cfg, limits)
     cfg.setdefault("camera_mount", [0.0] * 6)
