@@ -143,7 +143,9 @@ def test_an_internal_error_is_exit_1_with_its_traceback(tmp_path, monkeypatch, c
     fail_at(monkeypatch, 0, RuntimeError("planner bug"))
     out = tmp_path / "out"
     assert main([*SERVO, "--duration", "0.2", "--out", str(out)]) == 1
-    assert "Traceback" in capsys.readouterr().err
+    err = capsys.readouterr().err
+    assert "Traceback" in err
+    assert err.startswith(f"ravs-joint servo: internal error (a bug, its traceback below): wrote {out / 'run.json'} (ended: error)"), err
     doc = run_json(out)
     assert doc["ended"] == "error" and doc["t_reached"] is None and "final_error" not in doc, "not one tick done"
     assert np.load(out / "trajectory.npz")["t"].shape == (0,)

@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ConfigError
+from ..errors import ConfigError, RavsError
 from .parser import EXIT_OK, robot_kwargs, run_kwargs
 
 
@@ -37,7 +37,15 @@ def cmd_servo(a: argparse.Namespace) -> int:
     cfg = resolve_config(**run_kwargs(a))
     out = Path(a.out)
     robot = RobotModel.from_config(cfg["robot"])
-    summary, _ = run_servo(cfg, out, robot=robot, video=out / VIDEO if a.video else None, interruptible=True)
+    try:
+        summary, _ = run_servo(cfg, out, robot=robot, video=out / VIDEO if a.video else None, interruptible=True)
+    except RavsError:
+        raise
+    except Exception:      # a bug: the traceback follows; say first what was kept of the run
+        if (out / "run.json").is_file():
+            sys.stderr.write(f"ravs-joint servo: internal error (a bug, its traceback below): wrote {out / 'run.json'} "
+                             "(ended: error) and trajectory.npz with the ticks done\n")
+        raise
     warning = robot.limit_warning()
     if warning:   # after the run: a refusal before it stays one line
         sys.stderr.write(f"ravs-joint servo: warning: {warning}\n")
