@@ -47,14 +47,16 @@ def partial_path(path: Path) -> Path:
 @contextmanager
 def replacing(path: Path) -> Iterator[Path]:
     """The temporary path to write ``path`` to in the block; moved onto ``path`` (``os.replace``,
-    atomic within a folder) when the block ends, removed if the block fails."""
+    atomic within a folder) when the block ends, removed if the block fails. A block that wrote
+    nothing there moves nothing."""
     tmp = partial_path(path)
     try:
         yield tmp
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
-    os.replace(tmp, path)
+    if tmp.exists():
+        os.replace(tmp, path)
 
 
 def remove_files(folder: Path, names: Sequence[str]) -> None:

@@ -217,3 +217,28 @@ def test_a_refused_detect_in_an_existing_folder_leaves_no_half_written_csv(tmp_p
     code = main(["detect", "--images", str(images), "--model", "classical", "--task", "dsub", "--out", str(out), "--quiet"])
     assert code == 2 and "frame 2" in capsys.readouterr().err
     assert sorted(p.name for p in out.iterdir()) == ["keep.txt"]
+
+
+def test_an_interrupted_detect_leaves_no_half_written_files(tmp_path, monkeypatch):
+    """Ctrl-C in the middle of ``detect`` left a detections.csv of the frames done and an
+    unfinished annotated.mp4; now both are written under temporary names, removed on the
+    interruption."""
+    import ravs_joint.experiments.detection as detection
+
+    class Interrupted:
+        calls = 0
+
+        def detect(self, image):
+            Interrupted.calls += 1
+            if Interrupted.calls == 3:
+                raise KeyboardInterrupt
+            return None
+    images = tmp_path / "imgs"
+    images.mkdir()
+    for i in range(5):
+        cv2.imwrite(str(images / f"{i:03d}.png"), np.full((48, 64, 3), 40 * i, np.uint8))
+    out = tmp_path / "out"
+    monkeypatch.setattr(detection, "make_detector", lambda *a, **k: Interrupted())
+    with pytest.raises(KeyboardInterrupt):
+        detection.detect_media("classical", str(out), images=str(images), task="dsub", quiet=True)
+    assert not any(p.name.endswith((".csv", ".mp4")) for p in out.iterdir()), sorted(p.name for p in out.iterdir())

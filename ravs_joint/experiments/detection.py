@@ -24,7 +24,7 @@ import numpy as np
 
 from ..config import file_kind
 from ..errors import ConfigError, ImageError
-from ..outdir import output_folder
+from ..outdir import output_folder, replacing
 from ..perception import load_detector, shipped_weights
 from ..perception.dataset import Dataset, open_dataset
 from ..perception.draw import draw_obb
@@ -279,33 +279,38 @@ def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps:
                    count: int | None) -> tuple[int, int, list[float]]:
     """Detect every ``(place, frame)`` into ``od/detections.csv`` and ``od/annotated.mp4`` (at
     ``fps`` Hz), showing the progress on ``bar`` against ``count`` frames; returns the frames,
-    the detections and each detection's wall time (s)."""
+    the detections and each detection's wall time (s). Both files are written under temporary
+    names and moved into place once every frame is done (:func:`~ravs_joint.outdir.replacing`):
+    an interrupted or refused detect leaves neither half-written."""
     writer = None
     n = found = 0
     secs: list[float] = []
     try:
-        with open(od / "detections.csv", "w", newline="") as fh:
-            wr = csv.writer(fh)
-            wr.writerow(["frame", "t_s", "cx", "cy", "w", "h", "angle_deg", "score"])
-            for i, frame in frames:
-                t0 = time.perf_counter()
-                try:
-                    obb = det.detect(frame)
-                except ImageError as exc:
-                    raise ConfigError(f"frame {i}: {exc}") from None
-                secs.append(time.perf_counter() - t0)
-                wr.writerow(_csv_row(i, fps, obb))
-                found += obb is not None
-                if writer is None:
-                    writer = cv2.VideoWriter(str(od / "annotated.mp4"), cv2.VideoWriter_fourcc(*"mp4v"), fps,
-                                             (frame.shape[1], frame.shape[0]))
-                writer.write(draw_obb(frame.copy(), obb))
-                n += 1
-                if bar is not None:
-                    bar(i + 1, count, {"detected": found})
+        with replacing(od / "detections.csv") as csv_path, replacing(od / "annotated.mp4") as video_path:
+            try:
+                with open(csv_path, "w", newline="") as fh:
+                    wr = csv.writer(fh)
+                    wr.writerow(["frame", "t_s", "cx", "cy", "w", "h", "angle_deg", "score"])
+                    for i, frame in frames:
+                        t0 = time.perf_counter()
+                        try:
+                            obb = det.detect(frame)
+                        except ImageError as exc:
+                            raise ConfigError(f"frame {i}: {exc}") from None
+                        secs.append(time.perf_counter() - t0)
+                        wr.writerow(_csv_row(i, fps, obb))
+                        found += obb is not None
+                        if writer is None:
+                            writer = cv2.VideoWriter(str(video_path), cv2.VideoWriter_fourcc(*"mp4v"), fps,
+                                                     (frame.shape[1], frame.shape[0]))
+                        writer.write(draw_obb(frame.copy(), obb))
+                        n += 1
+                        if bar is not None:
+                            bar(i + 1, count, {"detected": found})
+            finally:
+                if writer is not None:
+                    writer.release()     # before the move: the file is complete
     finally:
-        if writer is not None:
-            writer.release()
         if bar is not None:
             bar.close()
     return n, found, secs
