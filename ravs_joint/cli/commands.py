@@ -265,7 +265,8 @@ def cmd_bench(a: argparse.Namespace) -> int:
 def cmd_add_robot(a: argparse.Namespace) -> int:
     from ..experiments.add_robot import request_from_args, write_robot
 
-    req = request_from_args(a.urdf, a.ee_frame, a.lock, a.limits, a.default_limits, a.camera, a.task, a.out)
+    req = request_from_args(a.urdf, a.ee_frame, a.lock, a.limits, a.default_limits, a.camera, a.task, a.out,
+                           mjcf=a.mjcf)
     _, lines = write_robot(req, a.out)
     print("\n".join(lines))
     return EXIT_OK

@@ -30,9 +30,10 @@ class _Parser(argparse.ArgumentParser):
 
 
 def robot_args(p: argparse.ArgumentParser) -> None:
-    g = p.add_argument_group("robot (either --robot or --urdf with --ee-frame)")
+    g = p.add_argument_group("robot (--robot, or --urdf / --mjcf with --ee-frame)")
     g.add_argument("--robot", help=f"packaged robot config name ({', '.join(available('robots'))}) or a robot YAML")
     g.add_argument("--urdf", help="URDF file, or an example-robot-data name / erd:<path>")
+    g.add_argument("--mjcf", help="MJCF (MuJoCo XML) file, instead of --urdf")
     g.add_argument("--ee-frame", help="frame the camera is mounted on")
     g.add_argument("--home-q", help="home joint values Q1,..,Qn (rad, one per joint after locking); "
                                     "write --home-q=-1.5,... when the first value is negative")
@@ -79,7 +80,7 @@ def fault_arg(p: argparse.ArgumentParser, every: str = "") -> None:
 
 def robot_kwargs(a: argparse.Namespace) -> dict[str, Any]:
     """The robot options of a parsed command line, as :func:`~ravs_joint.sim.resolve.resolve_robot` takes them."""
-    return dict(robot=a.robot, urdf=a.urdf, ee_frame=a.ee_frame, home_q=a.home_q, camera_mount=a.camera_mount,
+    return dict(robot=a.robot, urdf=a.urdf, mjcf=a.mjcf, ee_frame=a.ee_frame, home_q=a.home_q, camera_mount=a.camera_mount,
                 limits=a.limits, lock=a.lock, default_limits=a.default_limits)
 
 
@@ -114,7 +115,9 @@ def add_robot_args(sub: Any) -> None:
     """``add-robot``: a robot config written from a URDF alone (ee frame, lock, mount, home by IK, limits)."""
     r = sub.add_parser("add-robot", help="write a robot YAML from a URDF: ee frame, joints to lock, camera mount along "
                                          "the tool axis, a camera-down home found by IK, the limits")
-    r.add_argument("--urdf", required=True, help="URDF file, or an example-robot-data name / erd:<path>")
+    src = r.add_mutually_exclusive_group(required=True)
+    src.add_argument("--urdf", help="URDF file, or an example-robot-data name / erd:<path>")
+    src.add_argument("--mjcf", help="MJCF (MuJoCo XML) file; its keyframe 'home', if any, is the first IK seed")
     r.add_argument("--ee-frame", help="frame the camera is mounted on (default: proposed, the tip of the chain)")
     r.add_argument("--lock", help="joints to lock: J1,J2 or J1=POS,J2=POS (rad or m); joints that do not move the "
                                   "ee frame are locked anyway")

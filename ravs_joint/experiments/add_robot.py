@@ -17,7 +17,7 @@ from __future__ import annotations
 import time
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Sequence
+from typing import Any, Mapping, Sequence
 
 import numpy as np
 import yaml
@@ -28,7 +28,7 @@ from ..robot import RobotModel
 from ..robot.chain import MOUNT_OUT, MOUNT_SIDE, ChainChoice, ToolAxis, propose_chain, tool_axis, wrist_mount
 from ..robot.home import HomeResult, HomeSearch, search_home
 from ..robot.limits import DEFAULT_ACCEL_PER_VEL, DEFAULT_JERK_PER_ACCEL
-from ..robot.urdf import lock_joints, parse_urdf, resolve_urdf
+from ..robot.urdf import lock_joints, parse_robot, resolve_urdf
 from ..servo.task import TaskSpec
 from ..sim.resolve import parse_lock, resolve_robot
 
@@ -38,7 +38,9 @@ class AddRobotRequest:
     """The arguments of ``add-robot``.
 
     Attributes:
-        urdf: URDF source (a file, ``erd:<path>`` or an example-robot-data name).
+        urdf: URDF source (a file, ``erd:<path>`` or an example-robot-data name), or the MJCF
+            file when ``mjcf``.
+        mjcf: ``urdf`` is an MJCF file (``--mjcf``), written under the key ``mjcf:``.
         ee_frame: the frame to mount the camera on, or None to propose one.
         lock: ``J1,J2`` or ``J1=POS,..`` (rad or m), or None.
         limits: limits YAML path (``joints: {NAME: {velocity, acceleration, jerk}}``), or None.
@@ -56,6 +58,12 @@ class AddRobotRequest:
     camera: str = "d435"
     task: str = "dsub"
     name: str = "robot"
+    mjcf: bool = False
+
+
+def _source_key(cfg: Mapping[str, Any]) -> str:
+    """``urdf`` or ``mjcf``: the key of the robot description in ``cfg``."""
+    return "mjcf" if cfg.get("mjcf") else "urdf"
 
 
 @dataclass(frozen=True)
@@ -71,9 +79,9 @@ class AddRobotResult:
     seconds: float
 
 
-def _urdf_text(source: str) -> str:
-    """The ``urdf:`` value to write: an absolute path for a file, the source as given otherwise."""
-    return str(Path(source).expanduser().resolve()) if file_kind(source, "--urdf") == "file" else source
+def _urdf_text(source: str, key: str = "urdf") -> str:
+    """The ``urdf:`` / ``mjcf:`` value to write: an absolute path for a file, the source as given otherwise."""
+    return str(Path(source).expanduser().resolve()) if file_kind(source, f"--{key}") == "file" else source
 
 
 def add_robot(req: AddRobotRequest) -> AddRobotResult:
@@ -92,10 +100,11 @@ def add_robot(req: AddRobotRequest) -> AddRobotResult:
     task = TaskSpec.from_config(load_named("tasks", req.task))
     wd = task.distance(cam_name)
     path = resolve_urdf(req.urdf)
-    full = parse_urdf(path)
+    full = parse_robot(path)
     chain = propose_chain(full, req.ee_frame, parse_lock(req.lock) if req.lock else {})
     axis = tool_axis(lock_joints(full, chain.lock, path.name), chain.ee_frame)
-    cfg = resolve_robot(urdf=_urdf_text(req.urdf), ee_frame=chain.ee_frame, limits=req.limits, defaults=base)
+    key = "mjcf" if req.mjcf else "urdf"
+    cfg = resolve_robot(**{key: _urdf_text(req.urdf, key)}, ee_frame=chain.ee_frame, limits=req.limits, defaults=base)
     cfg.update(name=req.name, lock=chain.lock, camera_mount=wrist_mount(axis.axis), default_limits=bool(req.default_limits))
     robot = RobotModel.from_config(cfg)
     home = search_home(robot, HomeSearch(working_distance=wd))
@@ -111,7 +120,8 @@ def _flow(value: Any) -> str:
 
 
 def _limits_source(res: AddRobotResult, limits: str | None) -> str:
-    parts = [f"Positions and velocities come from the URDF ({resolve_urdf(str(res.config['urdf'])).name})."]
+    key = _source_key(res.config)
+    parts = [f"Positions and velocities come from the {key.upper()} ({resolve_urdf(str(res.config[key])).name})."]
     if limits:
         parts.append(f"Accelerations and jerks (and any velocity override) come from {limits}.")
     if res.config.get("default_limits"):
@@ -128,8 +138,8 @@ def robot_yaml(res: AddRobotResult, limits: str | None) -> str:
     p = h.camera.translation
     lines = [
         f"name: {_flow(c['name'])}",
-        f"description: {_flow('Written by ravs-joint add-robot from ' + str(c['urdf']))}",
-        f"urdf: {_flow(str(c['urdf']))}",
+        f"description: {_flow('Written by ravs-joint add-robot from ' + str(c[_source_key(c)]))}",
+        f"{_source_key(c)}: {_flow(str(c[_source_key(c)]))}",
         f"ee_frame: {_flow(c['ee_frame'])}",
         f"lock: {_flow(dict(c['lock']))}",
         f"# Camera optical frame (OpenCV: z along the optical axis) in {c['ee_frame']}: the optical axis is",
@@ -171,7 +181,7 @@ def report_lines(res: AddRobotResult, out: str) -> list[str]:
     """What ``add-robot`` prints: each choice and why, and what the user must still confirm."""
     c, ch, h, ax = res.config, res.chain, res.home, res.axis
     ee_why = "proposed: the deepest link on the last arm joint of the longest chain" if ch.ee_proposed else "given"
-    lines = [f"ravs-joint add-robot: {c['name']} from {c['urdf']} ({res.dof} DoF servoed)",
+    lines = [f"ravs-joint add-robot: {c['name']} from {c[_source_key(c)]} ({res.dof} DoF servoed)",
              f"  ee frame   {ch.ee_frame} ({ee_why}; --ee-frame to choose another)"]
     if ch.lock:
         auto = f"; locked automatically (they do not move the ee frame): {', '.join(ch.auto_locked)}" if ch.auto_locked else ""
@@ -222,11 +232,13 @@ def write_robot(req: AddRobotRequest, out: str | Path) -> tuple[AddRobotResult, 
 
 
 def request_from_args(urdf: str | None, ee_frame: str | None, lock: str | None, limits: str | None,
-                      default_limits: bool, camera: str, task: str, out: str) -> AddRobotRequest:
-    """The request of the command line's options (``--urdf`` is required)."""
-    if not urdf:
-        raise ConfigError("add-robot needs --urdf PATH")
-    return AddRobotRequest(urdf, ee_frame, lock, limits, default_limits, camera, task, Path(out).stem)
+                      default_limits: bool, camera: str, task: str, out: str,
+                      mjcf: str | None = None) -> AddRobotRequest:
+    """The request of the command line's options (one of ``--urdf`` and ``--mjcf`` is required)."""
+    if bool(urdf) == bool(mjcf):
+        raise ConfigError("add-robot needs one of --urdf PATH and --mjcf PATH")
+    return AddRobotRequest(str(urdf or mjcf), ee_frame, lock, limits, default_limits, camera, task, Path(out).stem,
+                           mjcf=bool(mjcf))
 
 
 __all__: Sequence[str] = ("AddRobotRequest", "AddRobotResult", "add_robot", "report_lines", "request_from_args",

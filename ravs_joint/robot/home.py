@@ -23,6 +23,7 @@ import numpy as np
 import pinocchio as pin
 
 from ..errors import RobotModelError
+from .mjcf import home_keyframe, is_mjcf
 from .model import RobotModel
 
 DOWN = np.array([0.0, 0.0, -1.0])
@@ -211,12 +212,15 @@ def table_points(robot: RobotModel, spec: HomeSearch) -> list[np.ndarray]:
 
 
 def seeds(robot: RobotModel, spec: HomeSearch) -> list[np.ndarray]:
-    """Fixed IK seeds (nq,): the neutral configuration, the middle of the ranges, ``n_seeds`` random."""
+    """Fixed IK seeds (nq,): an MJCF's ``home`` keyframe first (clipped into the ranges, a joint it
+    does not name at 0), then the neutral configuration, the middle of the ranges, ``n_seeds`` random."""
     lim = robot.limits
     lo = np.where(lim.continuous, -np.pi, lim.lower)
     hi = np.where(lim.continuous, np.pi, lim.upper)
     rng = np.random.default_rng(spec.seed)
-    out = [pin.neutral(robot.model), robot.q_from_angles(np.where(lim.continuous, 0.0, 0.5 * (lo + hi)))]
+    key = home_keyframe(robot.urdf_path) if is_mjcf(robot.urdf_path) else None
+    out = [] if key is None else [robot.q_from_angles(np.clip([key.get(j, 0.0) for j in robot.joint_names], lo, hi))]
+    out += [pin.neutral(robot.model), robot.q_from_angles(np.where(lim.continuous, 0.0, 0.5 * (lo + hi)))]
     return out + [robot.q_from_angles(rng.uniform(lo, hi)) for _ in range(spec.n_seeds)]
 
 

@@ -34,9 +34,10 @@ import pinocchio as pin
 from ..config import boolean
 from ..errors import ConfigError, RobotModelError
 from ..transforms import pose_from_xyzrpy
+from .mjcf import is_mjcf
 from .limits import JointLimits, merge_limits, velocity_warning
 from .tilt import Tilt, camera_tilt, gravity_direction
-from .urdf import joint_table, lock_joints, parse_urdf, resolve_urdf
+from .urdf import joint_table, lock_joints, parse_robot, resolve_urdf
 
 CAMERA_FRAME = "camera"
 #: The visual task moves the camera in x, y and about its optical axis: fewer DoF cannot do it.
@@ -47,7 +48,8 @@ class RobotModel:
     """A servoable robot: Pinocchio model with a camera frame, limits and a home configuration.
 
     Args:
-        urdf: URDF source (see :func:`resolve_urdf`).
+        urdf: URDF source (see :func:`resolve_urdf`), or an MJCF file (root element ``<mujoco>``,
+            :func:`.mjcf.parse_mjcf`).
         ee_frame: name of the frame the camera is mounted on.
         camera_mount: camera optical frame in ``ee_frame``: ``pin.SE3`` or
             ``(x, y, z, roll, pitch, yaw)`` in m and rad.
@@ -93,7 +95,7 @@ class RobotModel:
         self.name = name or self.urdf_path.stem
         self.gravity = gravity_direction(gravity)
         self.limits_documented = limits_documented
-        self.model = lock_joints(parse_urdf(self.urdf_path), dict(lock or {}), self.urdf_path.name)
+        self.model = lock_joints(parse_robot(self.urdf_path), dict(lock or {}), self.urdf_path.name)
         m = self.model
         if not m.existFrame(ee_frame):
             frames = [f.name for f in m.frames if f.type in (pin.FrameType.BODY, pin.FrameType.FIXED_JOINT, pin.FrameType.OP_FRAME)]
@@ -157,15 +159,17 @@ class RobotModel:
     def from_config(cls, cfg: Mapping[str, Any]) -> "RobotModel":
         """Build from a robot configuration mapping (``configs/robots/*.yaml`` schema).
 
-        Keys: ``urdf``, ``ee_frame``, ``camera_mount`` (6 numbers), ``lock``, ``home_q``,
+        Keys: ``urdf`` or ``mjcf`` (an MJCF file, checked to be one), ``ee_frame``, ``camera_mount`` (6 numbers), ``lock``, ``home_q``,
         ``joints`` (per-joint limits), ``default_limits`` (true or false, nothing else: a
         misspelt ``flase`` must not opt into the defaults), ``name``. Other keys (``T_R``,
         ``cartesian``, ``servo``, ``description``, ``limits_source``) belong to other modules.
         """
-        for key in ("urdf", "ee_frame"):
-            if not cfg.get(key):
-                raise RobotModelError(f"robot config: missing '{key}'")
-        for key, what in (("urdf", "a URDF file or name"), ("ee_frame", "a frame name of the URDF"), ("name", "a label")):
+        if bool(cfg.get("urdf")) == bool(cfg.get("mjcf")):
+            raise RobotModelError("robot config: give one of 'urdf' and 'mjcf'" if cfg.get("urdf") else
+                                  "robot config: missing 'urdf' (or 'mjcf')")
+        if not cfg.get("ee_frame"):
+            raise RobotModelError("robot config: missing 'ee_frame'")
+        for key, what in (("urdf", "a URDF file or name"), ("mjcf", "an MJCF file"), ("ee_frame", "a frame name of the URDF"), ("name", "a label")):
             if cfg.get(key) is not None and not isinstance(cfg[key], (str, Path)):
                 raise RobotModelError(f"robot config: '{key}' must be {what} (text), got {cfg[key]!r}")
         for key in ("lock", "joints"):
@@ -175,7 +179,10 @@ class RobotModel:
         if not isinstance(joints, Mapping) or not all(isinstance(v, Mapping) for v in joints.values()):
             raise RobotModelError("robot config: 'joints' must map joint names to {velocity, acceleration, jerk}")
         default_limits = boolean(cfg.get("default_limits", False), "robot.default_limits")
-        return cls(cfg["urdf"], cfg["ee_frame"], camera_mount=cfg.get("camera_mount"), lock=cfg.get("lock") or {},
+        source = cfg.get("urdf") or cfg["mjcf"]
+        if cfg.get("mjcf") and not is_mjcf(resolve_urdf(source)):
+            raise RobotModelError(f"robot config: mjcf {source} is not an MJCF file (its root element is not <mujoco>)")
+        return cls(source, cfg["ee_frame"], camera_mount=cfg.get("camera_mount"), lock=cfg.get("lock") or {},
                    joint_limits=joints, home=cfg.get("home_q"), default_limits=default_limits, name=cfg.get("name"),
                    gravity=cfg.get("gravity"), limits_documented=bool(cfg.get("limits_source")))
 

@@ -3,6 +3,8 @@
 * :func:`resolve_urdf`: a file, a name in the package's ``urdf/`` folder, ``erd:<path inside
   example-robot-data's robots/ folder>`` or an example-robot-data loader name such as ``panda``;
 * :func:`parse_urdf`: ``pin.buildModelFromUrdf`` with urdfdom's error line as the message;
+* :func:`parse_robot`: :func:`parse_urdf`, or :func:`.mjcf.parse_mjcf` for an MJCF file (root
+  element ``<mujoco>``);
 * :func:`lock_joints`: named 1-DoF joints fixed at given positions (grippers, fingers) with
   ``pin.buildReducedModel``;
 * :func:`joint_table`: the joint names and kinds (revolute, prismatic, continuous) of the model,
@@ -24,6 +26,7 @@ import pinocchio as pin
 
 from ..config import URDF_DIR, file_kind, refuse_folder
 from ..errors import RobotModelError
+from .mjcf import is_mjcf, parse_mjcf
 
 _REVOLUTE = {"JointModelRX", "JointModelRY", "JointModelRZ", "JointModelRevoluteUnaligned"}
 _PRISMATIC = {"JointModelPX", "JointModelPY", "JointModelPZ", "JointModelPrismaticUnaligned"}
@@ -113,6 +116,12 @@ def parse_urdf(path: Path) -> pin.Model:
         detail = next((ln.split("Error:", 1)[1].strip() for ln in lines if "Error:" in ln), str(exc).splitlines()[0])
         raise RobotModelError(f"cannot parse URDF {path}: {detail}") from None
     return model
+
+
+def parse_robot(path: Path) -> pin.Model:
+    """The Pinocchio model of a URDF or, when its root element is ``<mujoco>``, an MJCF file
+    (:func:`.mjcf.parse_mjcf`, top-level body poses kept)."""
+    return parse_mjcf(path) if is_mjcf(path) else parse_urdf(path)
 
 
 def lock_joints(full: pin.Model, lock: Mapping[str, float | None], urdf_name: str) -> pin.Model:

@@ -21,7 +21,7 @@ from ..servo.task import TASK_KEYS
 from .faults import parse_faults
 from .spec import SCENES
 
-_ROBOT_KEYS = {"name", "description", "urdf", "ee_frame", "lock", "camera_mount", "home_q", "T_R", "joints",
+_ROBOT_KEYS = {"name", "description", "urdf", "mjcf", "ee_frame", "lock", "camera_mount", "home_q", "T_R", "joints",
                "limits_source", "cartesian", "servo", "default_limits", "gravity"}
 _LIMITS_KEYS = ("joints", "default_limits")
 
@@ -52,8 +52,9 @@ def parse_lock(text: str) -> dict[str, float | None]:
 def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: str | None = None,
                   home_q: str | None = None, camera_mount: str | None = None, limits: str | None = None,
                   lock: str | None = None, defaults: Mapping[str, Any] | None = None,
-                  default_limits: bool = False) -> dict[str, Any]:
-    """The ``robot`` section from ``--robot NAME`` or ``--urdf PATH --ee-frame FRAME ...``.
+                  default_limits: bool = False, mjcf: str | None = None) -> dict[str, Any]:
+    """The ``robot`` section from ``--robot NAME`` or ``--urdf PATH`` / ``--mjcf PATH`` with
+    ``--ee-frame FRAME ...`` (an MJCF is written under the key ``mjcf:``).
 
     ``defaults``' ``robot_defaults`` (controller period, Cartesian limits) fill in what the robot
     config does not say, a ``--robot`` YAML as a ``--urdf``. ``default_limits`` is
@@ -62,15 +63,17 @@ def resolve_robot(robot: str | None = None, urdf: str | None = None, ee_frame: s
     file's value, when it gives one, wins over the robot config's; the flag over both).
     """
     defaults = defaults or {}
-    if (robot is None) == (urdf is None):
-        raise ConfigError("give either --robot NAME or --urdf PATH (with --ee-frame)")
+    if sum(v is not None for v in (robot, urdf, mjcf)) != 1:
+        raise ConfigError("give one of --robot NAME, --urdf PATH or --mjcf PATH (with --ee-frame)")
     if robot is not None:
         cfg = load_named("robots", robot)
         cfg.setdefault("name", Path(robot).stem)
     else:
+        key, source = ("urdf", urdf) if urdf is not None else ("mjcf", str(mjcf))
         if not ee_frame:
-            raise ConfigError("--urdf needs --ee-frame FRAME")
-        cfg = {"name": Path(urdf).stem, "urdf": str(Path(urdf).expanduser().resolve()) if file_kind(urdf, "--urdf") else urdf,
+            raise ConfigError(f"--{key} needs --ee-frame FRAME")
+        cfg = {"name": Path(source).stem,
+               key: str(Path(source).expanduser().resolve()) if file_kind(source, f"--{key}") else source,
                "lock": {}, "joints": {}}
     check_keys(cfg, _ROBOT_KEYS, f"robot config '{cfg.get('name')}'")
     cfg = deep_merge(defaults.get("robot_defaults", {}), cfg)
@@ -112,7 +115,8 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
                    lock: str | None = None, camera: str = "d435", task: str = "dsub", scene: str = "normal",
                    initial: str = "large", index: int = 0, planner: str | None = None, detector: str | None = None,
                    duration: float | None = None, seed: int | None = None, overrides: Sequence[str] = (),
-                   faults: Sequence[str] | None = None, default_limits: bool = False) -> dict[str, Any]:
+                   faults: Sequence[str] | None = None, default_limits: bool = False,
+                   mjcf: str | None = None) -> dict[str, Any]:
     """The full configuration of one run, from command-line style arguments (``faults``: the
     ``--fault`` specs, :mod:`.faults`).
 
@@ -121,7 +125,7 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
     """
     base = load_named("planner", "default")
     cfg: dict[str, Any] = {"robot": resolve_robot(robot, urdf, ee_frame, home_q, camera_mount, limits, lock, base,
-                                                         default_limits)}
+                                                         default_limits, mjcf)}
     cfg["camera"] = load_named("cameras", camera)
     cfg["camera"].setdefault("name", Path(camera).stem)
     cfg["task"] = load_named("tasks", task)
