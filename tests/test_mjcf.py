@@ -132,3 +132,66 @@ def test_check_robot_accepts_mjcf(arm: Path) -> None:
                           "--limits", str(arm.parent / "limits.yaml")], capture_output=True, text=True, timeout=120)
     assert "Traceback" not in out.stderr, out.stderr
     assert "arm5" in out.stdout and "j5" in out.stdout, out.stdout + out.stderr
+
+
+
+# A UR-like 6-DoF arm whose fixed base body is turned 90 deg about z and offset (Menagerie's UR5e
+# base has quat="1 0 0 1"), with a home keyframe: add-robot writes a config that servoes.
+UR_LIKE = """<mujoco model="ur_like">
+  <compiler angle="radian"/>
+  <worldbody>
+    <body name="base" pos="0.1 0.2 0.0" quat="1 0 0 1">
+      <geom type="cylinder" size="0.06 0.04"/>
+      <body name="shoulder_link" pos="0 0 0.163">
+        <joint name="shoulder_pan" axis="0 0 1" range="-6.28 6.28"/>
+        <geom type="cylinder" size="0.06 0.06"/>
+        <body name="upper_arm_link" pos="0 0.138 0" quat="1 0 1 0">
+          <joint name="shoulder_lift" axis="0 1 0" range="-6.28 6.28"/>
+          <geom type="capsule" size="0.05" fromto="0 0 0 0 0 0.425"/>
+          <body name="forearm_link" pos="0 -0.131 0.425">
+            <joint name="elbow" axis="0 1 0" range="-3.14 3.14"/>
+            <geom type="capsule" size="0.04" fromto="0 0 0 0 0 0.392"/>
+            <body name="wrist_1_link" pos="0 0 0.392" quat="1 0 1 0">
+              <joint name="wrist_1" axis="0 1 0" range="-6.28 6.28"/>
+              <geom type="cylinder" size="0.04 0.04"/>
+              <body name="wrist_2_link" pos="0 0.127 0">
+                <joint name="wrist_2" axis="0 0 1" range="-6.28 6.28"/>
+                <geom type="cylinder" size="0.04 0.04"/>
+                <body name="wrist_3_link" pos="0 0 0.1">
+                  <joint name="wrist_3" axis="0 1 0" range="-6.28 6.28"/>
+                  <geom type="cylinder" size="0.04 0.02"/>
+                  <body name="flange" pos="0 0.1 0" quat="1 -1 0 0"/>
+                </body>
+              </body>
+            </body>
+          </body>
+        </body>
+      </body>
+    </body>
+  </worldbody>
+  <keyframe><key name="home" qpos="0 -1.57 1.57 -1.57 -1.57 0"/></keyframe>
+</mujoco>
+"""
+UR_LIMITS = """joints:
+  shoulder_pan: {velocity: 3.14, acceleration: 10.0, jerk: 100.0}
+  shoulder_lift: {velocity: 3.14, acceleration: 10.0, jerk: 100.0}
+  elbow: {velocity: 3.14, acceleration: 10.0, jerk: 100.0}
+  wrist_1: {velocity: 3.14, acceleration: 10.0, jerk: 100.0}
+  wrist_2: {velocity: 3.14, acceleration: 10.0, jerk: 100.0}
+  wrist_3: {velocity: 3.14, acceleration: 10.0, jerk: 100.0}
+"""
+
+
+def test_add_robot_from_mjcf_then_servo_converges(tmp_path: Path) -> None:
+    from ravs_joint.cli import main
+    from ravs_joint.sim.run import resolve_config, run_servo
+    (tmp_path / "ur_like.xml").write_text(UR_LIKE, encoding="utf-8")
+    (tmp_path / "limits.yaml").write_text(UR_LIMITS, encoding="utf-8")
+    out = tmp_path / "ur_like.yaml"
+    assert main(["add-robot", "--mjcf", str(tmp_path / "ur_like.xml"), "--limits", str(tmp_path / "limits.yaml"),
+                 "--out", str(out)]) == 0
+    assert main(["check-robot", "--robot", str(out)]) == 0
+    s, _ = run_servo(resolve_config(robot=str(out), initial="large", index=7, detector="oracle", duration=5.0))
+    fe = s["final_error"]
+    assert s["converged"] and np.hypot(fe["dx_mm"], fe["dy_mm"]) <= 0.2 and abs(fe["dphi_deg"]) <= 0.1, fe
+    assert max(s["limit_ratios"].values()) <= 1 + 1e-6 and s["position_limit_ok"]

@@ -92,7 +92,7 @@ def add_robot(req: AddRobotRequest) -> AddRobotResult:
     """
     t0 = time.perf_counter()
     if req.limits is None and not req.default_limits:
-        raise ConfigError("URDFs carry no acceleration or jerk limits: give --limits YAML "
+        raise ConfigError("URDF and MJCF files carry no acceleration or jerk limits: give --limits YAML "
                           "(joints: {NAME: {acceleration, jerk}}) or --default-limits")
     base = load_named("planner", "default")
     camera = load_named("cameras", req.camera)
