@@ -267,3 +267,21 @@ def test_a_urdf_frame_named_camera_is_one_line(tmp_path, capsys):
     line = refusal(capsys, "check-robot", "--urdf", urdf, "--ee-frame", "flange", "--lock", "finger_joint",
                    DOWN_MOUNT, "--home-q=0,0.6,-0.6,0", "--default-limits")
     assert "frame named 'camera'" in line, line
+
+
+@pytest.mark.parametrize("bench", ["paper", "transfer", "speed"])
+def test_every_bench_takes_default_limits_into_every_run(bench, monkeypatch):
+    """``--default-limits`` on every command that loads a robot: the benches pass it to each run
+    as ``robot.default_limits=true`` after the user's own ``--set``."""
+    import ravs_joint.experiments.bench as bench_mod
+    import ravs_joint.experiments.speed as speed_mod
+    from ravs_joint.cli import main
+    seen = {}
+
+    def capture(out, **kwargs):
+        seen.update(kwargs)
+        return {}
+    monkeypatch.setattr(bench_mod, f"bench_{bench}" if bench != "speed" else "bench_paper", capture)
+    monkeypatch.setattr(speed_mod, "bench_speed", capture)
+    assert main(["bench", bench, "--set", "sim.lag_tau=0.01", "--default-limits", "--out", "x", "--quiet"]) == 0
+    assert seen["overrides"] == ["sim.lag_tau=0.01", "robot.default_limits=true"]

@@ -252,7 +252,8 @@ def cmd_bench(a: argparse.Namespace) -> int:
     if indices is not None and any(not 0 <= i <= 10 for i in indices):
         raise ConfigError(f"--indices: runs of a set are 0..10, got {a.indices}")
     bar = None if a.quiet else progress_bar("run")
-    common = dict(n_jobs=a.jobs, overrides=a.overrides, indices=indices, duration=a.duration, faults=a.fault, progress=bar)
+    overrides = [*a.overrides, *(["robot.default_limits=true"] if a.default_limits else [])]
+    common = dict(n_jobs=a.jobs, overrides=overrides, indices=indices, duration=a.duration, faults=a.fault, progress=bar)
     if a.bench_command == "paper":
         planners = a.planners.split(",") if a.planners else None
         paths = bench_paper(a.out, config=a.config, planners=planners, quick=a.quick, seed=a.seed, **common)

@@ -70,6 +70,13 @@ def run_args(p: argparse.ArgumentParser) -> None:
     fault_arg(p)
 
 
+def bench_default_limits(p: argparse.ArgumentParser) -> None:
+    """``--default-limits`` of a bench: ``robot.default_limits=true`` in every run."""
+    p.add_argument("--default-limits", action="store_true",
+                   help="documented defaults for the acceleration and jerk limits a robot does not give, in every run "
+                        "(as --set robot.default_limits=true)")
+
+
 def fault_arg(p: argparse.ArgumentParser, every: str = "") -> None:
     """``--fault SPEC``, repeatable (:mod:`ravs_joint.sim.faults`)."""
     p.add_argument("--fault", action="append", default=[], metavar="SPEC",
@@ -107,6 +114,7 @@ def speed_args(bsub: Any) -> None:
     q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a value of every run (after the sweep's own limits)")
     fault_arg(q, " into every run")
+    bench_default_limits(q)
     q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
     q.add_argument("--quiet", action="store_true", help="no progress bar")
 
@@ -218,6 +226,7 @@ def build_parser() -> argparse.ArgumentParser:
         q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                        help="override a value of every run (after the configuration's own)")
         fault_arg(q, " into every run")
+        bench_default_limits(q)
         q.add_argument("--out", required=True, help="output folder (results.csv, report.md, plots/, runs/)")
         q.add_argument("--quiet", action="store_true", help="no progress bar")
     speed_args(bsub)
