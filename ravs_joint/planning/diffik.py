@@ -269,8 +269,9 @@ def camera_twist_to_joints(robot: RobotModel, diffik: DiffIKParams, reference: p
     return inv.pinv @ V
 
 
-#: Stopped (the core's detection timeout), a command below this share of every joint's speed limit
-#: is zero: the held height and tilt corrections decay toward zero but never reach it.
+#: Stopped (the core's detection timeout) or, for ``joint``, aligned or resting, a command below this
+#: share of every joint's speed limit is zero: the held height and tilt corrections decay toward zero
+#: but never reach it (1e-14 rad/s after 15 s), and an arm told 1e-14 rad/s never stops.
 STOP_FLOOR = 1e-6
 
 

@@ -26,7 +26,7 @@ import pinocchio as pin
 from ..robot import RobotModel
 from ..servo.mapping import CartesianLimits
 from .base import DiffIKParams, GuardParams, ReplanInput, ReplanResult
-from .diffik import DampedSolver, held_parts, joint_limit_gradient
+from .diffik import STOP_FLOOR, DampedSolver, held_parts, joint_limit_gradient
 from .guard import LimitGuard
 from .segments import RestSegment, RuckigSegment, Segment
 from .status import Status
@@ -37,12 +37,6 @@ from .status import Status
 SPEED_SHARE = 0.99
 #: Re-plans of a segment whose camera speed on the way is above the share (with Ruckig, then the target scaled).
 CAMERA_TRIES = 4
-
-
-#: Aligned (or resting), a target below this share of every joint's speed limit is zero: the
-#: held height and tilt corrections decay toward zero but never reach it (1e-14 rad/s after 15 s),
-#: and an arm told 1e-14 rad/s never stops.
-REST_FLOOR = 1e-6
 
 
 #: Below this share of its speed budget a target's camera speed cannot reach the budget through the
@@ -77,7 +71,7 @@ class JointPlanner:
         self.diffik = diffik
         self.guard = LimitGuard(robot.limits, T_R, T_D, guard.position_margin, guard.extra_ticks)
         self._half_inv_jerk = (0.5 / self.guard.jmax).tolist()     # s³/rad: a²/(2 q⃛max) per joint
-        self._rest_floor = REST_FLOOR * self.guard.vmax      # (nv,) rad/s
+        self._rest_floor = STOP_FLOOR * self.guard.vmax             # (nv,) rad/s: below it, a resting target is zero
         self.redundant = robot.nv > 6
         w = np.asarray(diffik.weights, dtype=float)
         self._weights = None if (w == 1.0).all() else w      # unit weights change no number: skip them
@@ -146,6 +140,7 @@ class JointPlanner:
             target = dls.solve(V - J @ gradient) + gradient      # J⁺ V + (I − J⁺ J) gradient
         else:
             target = dls.solve(V)
+        # aligned or resting: a target that only decays stops (diffik.stopped_command, its floor kept per joint)
         if r_x == r_y == 0.0 and phi_nf == 0.0 and bool((np.abs(target) <= self._rest_floor).all()):
             target = np.zeros_like(target)
         v_budget, w_budget = SPEED_SHARE * c.v_max, SPEED_SHARE * c.w_max
