@@ -78,7 +78,7 @@ def test_train_command_end_to_end(folder, tmp_path):
     p = cli("train", "--data", str(folder), "--out", str(out), "--epochs", "3", "--batch", "4", "--quiet", "--task", "usb",
             "--threads", "2")
     assert p.returncode == 0, p.stderr
-    assert "validation (3 images)" in p.stdout and "mAP50-95" in p.stdout
+    assert "validation (3 images;" in p.stdout and "mAP50-95" in p.stdout
     loc, ref, meta = load_weights(out)
     assert meta["task"] == "usb" and meta["train_images"] == 9 and len(meta["loss_history"]) == 3
     assert out.stat().st_size < 2_000_000

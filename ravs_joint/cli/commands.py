@@ -181,13 +181,21 @@ def cmd_dataset(a: argparse.Namespace) -> int:
 
 def cmd_train(a: argparse.Namespace) -> int:
     from ..experiments.detection import format_summary, train_folder
-    fig = train_folder(a.data, a.out, epochs=a.epochs, batch=a.batch, lr=a.lr, init=a.init, val_fraction=a.val,
-                       seed=a.seed, threads=a.threads, task=a.task, quiet=a.quiet)
-    print(f"trained on {fig['train_images']} images in {fig['minutes']:.1f} min, loss {fig['loss_first']:.3f} -> "
+    fig = train_folder(a.data, a.out, epochs=a.epochs, batch=a.batch, lr=a.lr, init=a.init, from_scratch=a.from_scratch,
+                       val_fraction=a.val, seed=a.seed, threads=a.threads, task=a.task, quiet=a.quiet, paste=a.paste,
+                       mine=a.mine)
+    start = f"from {fig['init']}" if fig["init"] else "from scratch"
+    print(f"trained {start} on {fig['train_images']} images in {fig['minutes']:.1f} min, loss {fig['loss_first']:.3f} -> "
           f"{fig['loss_last']:.3f}; wrote {a.out}")
     if fig.get("val_images"):
-        print(f"validation ({fig['val_images']} images):")
+        cut = fig["presence"]
+        print(f"validation ({fig['val_images']} images; presence threshold {cut['threshold']:.2f} learned: keeps "
+              f"{cut['hits_kept']:.1%} of {cut['hits']} candidates on the target, refuses {cut['misses_refused']:.1%} "
+              f"of {cut['misses']} elsewhere):")
         print(format_summary(fig))
+        if fig["warnings"]:
+            print(f"warning: poor validation figures: {'; '.join(fig['warnings'])}. Label more images like those it "
+                  "misses, train longer (--epochs), or check the labels", file=sys.stderr)
     return EXIT_OK
 
 

@@ -99,23 +99,75 @@ def format_summary(s: dict[str, Any]) -> str:
         f"detection rate   {f(s['detection_rate'], '.4f')}",
         f"mAP50            {f(s['mAP50'], '.4f')}",
         f"mAP50-95         {f(s['mAP50_95'], '.4f')}",
-        f"centre error px  median {f(s['centre_px_median'])}  p95 {f(s['centre_px_p95'])}",
-        f"angle error deg  median {f(s['angle_deg_median'])}  p95 {f(s['angle_deg_p95'])}",
+        f"centre error px  median {f(s['centre_px_median'])}  p95 {f(s['centre_px_p95'])}  "
+        f"(every detection: p95 {f(s.get('centre_px_p95_all'))}, worst {f(s.get('centre_px_max_all'), '.1f')})",
+        f"angle error deg  median {f(s['angle_deg_median'])}  p95 {f(s['angle_deg_p95'])}  "
+        f"(every detection: p95 {f(s.get('angle_deg_p95_all'))})",
+        f"off by > {s.get('off_px', 3):g} px   {s.get('off', '-')} of {s['targets']} targets (missed or elsewhere)",
         f"latency ms       median {f(s['latency_ms_median'], '.2f')}"])
 
 
-def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16, lr: float = 0.01, init: str | None = None,
-                 val_fraction: float = 0.25, seed: int = 0, threads: int | None = None, task: str | None = None,
-                 quiet: bool = False) -> dict[str, Any]:
+#: The validation figures below which ``train`` warns: (key, bound, "min" or "max", what it is).
+POOR = (("detection_rate", 0.99, "min", "detection rate"), ("centre_px_p95_all", 2.0, "max", "centre error p95 (px)"),
+        ("angle_deg_p95_all", 2.0, "max", "angle error p95 (deg)"), ("off_share", 0.01, "max", "share of images off by > 3 px"))
+#: The weights a training starts from unless told otherwise (``--from-scratch``).
+DEFAULT_INIT = "dsub"
+
+
+def poor_figures(fig: dict[str, Any]) -> list[str]:
+    """One line for each validation figure of ``fig`` that misses its bound in :data:`POOR`."""
+    out = []
+    for key, bound, kind, what in POOR:
+        v = fig.get(key)
+        if v is None:
+            continue
+        if (kind == "min" and v < bound) or (kind == "max" and v > bound):
+            out.append(f"{what} {v:.3g} is {'below' if kind == 'min' else 'above'} {bound:g}")
+    return out
+
+
+def _init_nets(init: str | None, from_scratch: bool):
+    """The nets a training starts from: ``init`` (a weights file or a task with shipped weights;
+    :data:`DEFAULT_INIT` when None), or new ones when ``from_scratch``."""
+    from ..perception.nets import LocatorNet, RefinerNet
+    from ..perception.weights_io import load_weights
+    if from_scratch:
+        if init is not None:
+            raise ConfigError("train: give --init or --from-scratch, not both")
+        return LocatorNet(), RefinerNet(), None
+    name = init or DEFAULT_INIT
+    path = name if (name.endswith(".pt") or Path(name).is_file()) else shipped_weights(name)
+    if path is None:
+        raise ConfigError(f"--init {name}: not a weights file or a task with shipped weights")
+    loc, ref, _ = load_weights(path)
+    return loc.train(), ref.train(), name
+
+
+def train_folder(data_dir: str, out: str, *, epochs: int = 60, batch: int = 16, lr: float = 0.01, init: str | None = None,
+                 from_scratch: bool = False, val_fraction: float = 0.25, seed: int = 0, threads: int | None = None,
+                 task: str | None = None, quiet: bool = False, paste: bool = True, mine: bool = True) -> dict[str, Any]:
     """Train on a YOLO-OBB folder, write ``out`` and return the validation figures.
 
     One epoch is one pass over the training images (``ceil(n / batch)`` steps); every step
-    takes ``batch`` locator inputs and ``2·batch`` refiner crops from them, augmented.
-    ``init``: a weights file or a task name to start from (its shipped weights).
+    takes ``batch`` locator inputs and ``2·batch`` refiner crops from them, augmented: half of
+    them from images re-composited with other images' targets pasted in (``paste``,
+    :mod:`ravs_joint.perception.composite`), and a fifth of the crops centred on the hard
+    negatives the locator is mined for every few epochs (``mine``,
+    :mod:`ravs_joint.perception.mining`). Training starts from ``init`` (a weights file or a
+    task name: its shipped weights; :data:`DEFAULT_INIT` by default) unless ``from_scratch``.
+
+    The weights file also gets what the detector uses to choose among candidates: the object's
+    aspect and sizes (:class:`ravs_joint.perception.prior.ObjectPrior`) and, learned on the
+    validation images, the presence threshold (:mod:`ravs_joint.perception.calibrate`). The
+    validation figures include the tail (``*_all``, ``off``) and ``warnings`` lists those
+    that are poor (:data:`POOR`).
     """
     from ..perception.augment import FolderSource
+    from ..perception.calibrate import learn_presence
+    from ..perception.composite import PasteParams
+    from ..perception.mining import mine_negatives
+    from ..perception.prior import ObjectPrior
     from ..perception.training import TrainParams, save, train
-    from ..perception.weights_io import load_weights
     if epochs < 1 or batch < 1 or not (lr > 0):
         raise ConfigError("--epochs and --batch must be at least 1 and --lr positive")
     if not 0 <= val_fraction < 1:
@@ -130,28 +182,43 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16,
         labels.append(lab)
     if not any(labels):
         raise ConfigError(f"--data {data_dir}: no class-0 labels in the training images")
-    nets = None
-    if init is not None:
-        path = init if (init.endswith(".pt") or Path(init).is_file()) else shipped_weights(init)
-        if path is None:
-            raise ConfigError(f"--init {init}: not a weights file or a task with shipped weights")
-        loc, ref, _ = load_weights(path)
-        nets = (loc, ref)
+    loc, ref, start = _init_nets(init, from_scratch)
     steps = max(1, math.ceil(len(images) / batch))
     params = TrainParams(epochs=epochs, batch=batch, lr=lr, steps_per_epoch=steps, seed=seed, threads=threads)
+    source = FolderSource(images, labels, paste=PasteParams() if paste else None, scale=(0.6, 1.6))
+    every = max(1, epochs // 8)
+
+    def after_epoch(epoch: int, locator, _refiner) -> None:
+        if mine and epoch % every == 0 and epoch < epochs:
+            source.negatives = mine_negatives(locator, images, labels)
+
     t0 = time.perf_counter()
-    loc, ref, hist = train(FolderSource(images, labels), params, init=nets, progress=None if quiet else progress_bar())
+    loc, ref, hist = train(source, params, init=(loc, ref), progress=None if quiet else progress_bar(),
+                           after_epoch=after_epoch)
     minutes = (time.perf_counter() - t0) / 60
+    prior = ObjectPrior.learn(labels)
     meta: dict[str, Any] = {"task": task or Path(data_dir).resolve().name, "source": str(data_dir), "epochs": epochs,
-                            "batch": batch, "lr": lr, "init": init, "train_images": len(images), "minutes": minutes,
-                            "loss_history": hist}
+                            "batch": batch, "lr": lr, "init": start, "train_images": len(images), "minutes": minutes,
+                            "paste": paste, "mine": mine, "loss_history": hist,
+                            "object": prior.as_meta() if prior is not None else None}
     Path(out).parent.mkdir(parents=True, exist_ok=True)
     save(out, loc, ref, meta)
     figures: dict[str, Any] = {"train_images": len(images), "val_images": len(ds.val), "minutes": minutes,
-                               "loss_first": hist[0], "loss_last": hist[-1]}
+                               "loss_first": hist[0], "loss_last": hist[-1], "init": start, "warnings": []}
     if ds.val:
+        val = [ds.load(i) for i in ds.val]
+        cut = learn_presence(load_detector("cnn", weights=out, track=False), [v[0] for v in val],
+                             [v[1][0] if v[1] else None for v in val])
+        meta["inference"] = {"presence": cut.threshold}
+        figures["presence"] = {"threshold": cut.threshold, "hits": cut.hits, "misses": cut.misses,
+                               "hits_kept": cut.kept, "misses_refused": cut.refused}
+        save(out, loc, ref, meta)
         det = load_detector("cnn", weights=out, track=False)
-        figures.update(evaluate(det, ds, ds.val, progress=False).summary())
+        summary = evaluate(det, ds, ds.val, progress=False).summary()
+        figures.update(summary)
+        figures["off_share"] = summary["off"] / summary["targets"] if summary["targets"] else None
+        figures["warnings"] = poor_figures(figures)
+    figures["minutes_total"] = (time.perf_counter() - t0) / 60
     meta["validation"] = figures
     save(out, loc, ref, meta)
     return figures

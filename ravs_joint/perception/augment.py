@@ -9,7 +9,10 @@ A *source* yields examples for both stages:
 :class:`FolderSource` makes them from labelled images (a YOLO-OBB folder: a user's own photos or
 an export), with the augmentation the prototypes found to matter: exact rotations of the whole
 image for the locator, and crops from perturbed guesses (what the refiner meets at run time)
-through the very crop function the detector uses. The rendered source of
+through the very crop function the detector uses. For a few hundred photos of one object it
+adds what makes the detector refuse the other objects: images re-composited with targets of
+other images pasted onto them (:mod:`.composite`), and refiner crops on the hard negatives the
+locator has been mined for (:mod:`.mining`). The rendered source of
 :mod:`ravs_joint.sim.datasets` draws them from the renderer instead, with the same pieces.
 
 Torch-free: only :mod:`.training` turns examples into tensors.
@@ -24,12 +27,15 @@ import cv2
 import numpy as np
 
 from ..transforms import wrap_angle
+from .composite import PasteParams, composite, size_range
 from .geometry import LOC_SIZE, affine_scale, crop_affine, letterbox, letterbox_affine, resize_affine
 from .obb import OBB
 from .pyramid import Pyramid
 
 LocExample = tuple[np.ndarray, list[tuple[float, float, float, float, float]]]
 RefExample = tuple[np.ndarray, "tuple[float, float, float, float, float] | None"]
+#: A hard negative (:mod:`.mining`): a guess ``(cx, cy, angle, long side)`` in an image's px and rad.
+Negative = tuple[float, float, float, float]
 
 
 class Source(Protocol):
@@ -75,33 +81,72 @@ def crop_target(A: np.ndarray, obb: OBB, guess_angle: float) -> tuple[float, flo
 
 @dataclass
 class FolderSource:
-    """Examples from labelled images (every OBB a target); ``images`` (H, W, 3) uint8 with ``labels``."""
+    """Examples from labelled images (every OBB a target); ``images`` (H, W, 3) uint8 with ``labels``.
+
+    Attributes:
+        augment: rotate, rescale and jitter (off: the images as they are, for tests).
+        paste: how targets are pasted into re-composited images (None: never).
+        paste_share: the share of locator inputs and refiner crops taken from a composite.
+        negatives: hard negatives per image index (:func:`.mining.mine_negatives`), set
+            between epochs.
+        negative_share: the share of refiner crops centred on a hard negative (when any).
+        scale: (min, max) rescaling of a locator input relative to the letterbox.
+    """
 
     images: Sequence[np.ndarray]
     labels: Sequence[Sequence[OBB]]
     augment: bool = True
+    paste: PasteParams | None = None
+    paste_share: float = 0.5
+    negatives: dict[int, list[Negative]] = field(default_factory=dict)
+    negative_share: float = 0.2
+    scale: tuple[float, float] = (0.8, 1.25)
     _pyr: dict[int, Pyramid] = field(default_factory=dict)
+    _sizes: tuple[float, float] | None = None
 
     def _pyramid(self, i: int) -> Pyramid:
         if i not in self._pyr:
             self._pyr[i] = Pyramid(self.images[i])
         return self._pyr[i]
 
+    def _image(self, rng: np.random.Generator) -> tuple[np.ndarray, Sequence[OBB], "Pyramid | None"]:
+        """A training image, its targets and its kept pyramid (None for a composite, which is
+        used once): a re-composited image for ``paste_share`` of the draws when pasting is on."""
+        i = int(rng.integers(len(self.images)))
+        if self.paste is None or not self.augment or rng.random() >= self.paste_share:
+            return self.images[i], self.labels[i], self._pyramid(i)
+        if self._sizes is None:
+            self._sizes = size_range(self.labels)
+        img, boxes = composite(self.images, self.labels, i, rng, self.paste, self._sizes)
+        return img, boxes, None
+
     def locator_examples(self, rng: np.random.Generator, n: int) -> list[LocExample]:
         out = []
         for _ in range(n):
-            i = int(rng.integers(len(self.images)))
-            out.append(locator_example(self.images[i], self.labels[i], rng, self.augment))
+            img, labels, _ = self._image(rng)
+            out.append(locator_example(img, labels, rng, self.augment, self.scale))
         return out
+
+    def _negative(self, rng: np.random.Generator) -> RefExample:
+        """A crop on a hard negative, from a guess perturbed as a locator's would be."""
+        keys = list(self.negatives)
+        i = keys[int(rng.integers(len(keys)))]
+        negs = self.negatives[i]
+        cx, cy, ang, w = negs[int(rng.integers(len(negs)))]
+        g = perturbed_guess(OBB.make(cx, cy, w, 0.5 * w, ang), rng, fine=rng.random() < 0.5)
+        crop = self._pyramid(i).crop(crop_affine(*g))
+        return (photometric(crop, rng, 0.7) if self.augment else crop), None
 
     def refiner_examples(self, rng: np.random.Generator, n: int) -> list[RefExample]:
         out: list[RefExample] = []
         for _ in range(n):
-            i = int(rng.integers(len(self.images)))
-            img, labels = self.images[i], self.labels[i]
+            if self.negatives and rng.random() < self.negative_share:
+                out.append(self._negative(rng))
+                continue
+            img, labels, kept = self._image(rng)
             if not labels:
                 continue
-            pyr = self._pyramid(i)
+            pyr = kept if kept is not None else Pyramid(img)
             obb = labels[int(rng.integers(len(labels)))]
             if rng.random() < 0.15:     # a crop beside the target: teaches presence
                 h, w = img.shape[:2]
@@ -119,11 +164,12 @@ class FolderSource:
         return out
 
 
-def _turned_input(img: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray, np.ndarray, float]:
-    """A locator input of ``img`` rescaled (0.8-1.25 of the letterbox), turned by a random angle
+def _turned_input(img: np.ndarray, rng: np.random.Generator,
+                  scale: tuple[float, float] = (0.8, 1.25)) -> tuple[np.ndarray, np.ndarray, float]:
+    """A locator input of ``img`` rescaled (``scale`` of the letterbox), turned by a random angle
     and shifted, photometrically jittered; its (2, 3) map from ``img`` and the angle (rad)."""
     h, w = img.shape[:2]
-    s0 = letterbox_affine(w, h)[0, 0] * rng.uniform(0.8, 1.25)
+    s0 = letterbox_affine(w, h)[0, 0] * rng.uniform(*scale)
     # area-resample to the final scale first, then an exact rotation at unit scale
     nw, nh = max(8, int(round(w * s0))), max(8, int(round(h * s0)))
     small = cv2.resize(img, (nw, nh), interpolation=cv2.INTER_AREA)
@@ -139,11 +185,12 @@ def _turned_input(img: np.ndarray, rng: np.random.Generator) -> tuple[np.ndarray
     return photometric(inp, rng), (M @ S)[:2], th
 
 
-def locator_example(img: np.ndarray, labels: Sequence[OBB], rng: np.random.Generator, augment: bool = True) -> LocExample:
-    """The locator input of ``img`` (letterboxed; turned by any angle, rescaled and shifted when
-    ``augment``) and its targets in input px."""
+def locator_example(img: np.ndarray, labels: Sequence[OBB], rng: np.random.Generator, augment: bool = True,
+                    scale: tuple[float, float] = (0.8, 1.25)) -> LocExample:
+    """The locator input of ``img`` (letterboxed; turned by any angle, rescaled by ``scale`` and
+    shifted when ``augment``) and its targets in input px."""
     if augment:
-        inp, A, dth = _turned_input(img, rng)
+        inp, A, dth = _turned_input(img, rng, scale)
     else:
         inp, A = letterbox(img)
         dth = 0.0

@@ -9,6 +9,13 @@ residual angle, the size and a presence logit pooled by the same heatmap (:mod:`
 The refiner runs twice: from the locator's guess, then from its own. Both stages see resized
 images only, so the detector is camera-agnostic.
 
+A cold frame (the first, or the target lost) refines the locator's best candidates, at most
+``candidates`` of those scoring within ``rival`` of the best, and takes the one whose locator
+score, presence and shape agree best: a weights file trained on a user's labelled images holds
+the object's aspect and sizes (:class:`.prior.ObjectPrior`), and a candidate whose refined box
+is not of that shape weighs less; the presence threshold such a file recommends was learned on
+its validation images.
+
 While the target is tracked, a frame starts from the previous detection and the locator runs only
 when the refiner loses it (``track``), which halves the latency; at rest one refiner pass is
 enough (``track_tolerance``), which halves it again.
@@ -36,6 +43,7 @@ from .deploy import freeze, image_batch, native_bfloat16, use_threads
 from .geometry import CROP, LOC_SIZE, crop_affine, letterbox
 from .image import ImageDetector
 from .obb import OBB
+from .prior import ObjectPrior
 from .pyramid import Pyramid
 from .weights_io import load_weights
 
@@ -44,7 +52,7 @@ COARSE = ("auto", "bfloat16", "float32")
 #: held-out sets, 5.5 % (dsub) and 12 % (horse) at the 90th percentile; 0.1 is used as the bound.
 CONTRACTION = 0.1
 #: Settings that a configured None leaves to the weights file's recommendation (else the default).
-DEFERRED = ("track", "tta", "coarse")
+DEFERRED = ("track", "tta", "coarse", "presence")
 
 
 def _coarse(value: Any, where: str) -> str:
@@ -81,6 +89,8 @@ class CnnParams(Params):
     coarse: str = param("auto", _coarse)
     tolerance: float = param(0.75, non_negative)
     track_tolerance: float = param(0.05, non_negative)
+    candidates: int = param(3, at_least(1))
+    rival: float = param(0.3, positive)
 
     def __post_init__(self) -> None:
         _coarse(self.coarse, f"{self.SECTION}.coarse")
@@ -133,6 +143,7 @@ class CnnDetector(ImageDetector):
             given = {k: v for k, v in (overrides or {}).items() if v is not None or k not in DEFERRED}
             params = CnnParams.from_config({**recommended, **given})
         self.params = params
+        self.prior = ObjectPrior.from_meta(self.meta)
         self.weights = str(weights)
         self.threads = threads
         bf16 = params.coarse == "bfloat16" or (params.coarse == "auto" and native_bfloat16())
@@ -203,19 +214,56 @@ class CnnDetector(ImageDetector):
             obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
             if pres >= P.presence and self._inside(obb, img):
                 return obb
-        cands = self.candidates(img)
+        best = self.choose(pyr, img, self.candidates(img), P.presence)
+        return None if best is None else best[0]
+
+    def choose(self, pyr: Pyramid, img: np.ndarray, cands: list[Candidate],
+               presence: float) -> tuple[OBB, float] | None:
+        """The best of the locator's candidates ``cands`` in a cold frame, refined, and its log
+        weight; None when none has a presence of at least ``presence``. See :meth:`weigh`."""
+        best = None
+        for c, key, obb, pres in self.refined(pyr, img, cands, presence):
+            if pres < presence:
+                continue
+            w = self.weigh(key, pres, obb)
+            if best is None or w > best[1]:
+                best = (OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, min(1.0, c.score ** 0.5 * pres ** 0.5)), w)
+        return best
+
+    def refined(self, pyr: Pyramid, img: np.ndarray, cands: list[Candidate],
+                presence: float = 0.0) -> list[tuple[Candidate, float, OBB, float]]:
+        """The candidates a cold frame refines: ranked by the locator score times (while a
+        previous detection is known) a Gaussian of the distance to it (``gate`` times its long
+        side), at most ``candidates`` of them; once one has a presence of at least ``presence``,
+        only those ranking at least ``rival`` times the first. For each: the candidate, its rank
+        key, the refined OBB and its presence (0-1); those refined outside the image are left out."""
+        P = self.params
         if not cands:
-            return None
+            return []
+        key = {id(c): c.score for c in cands}
         if self._prev is not None:
             prev = self._prev
             gate = P.gate * max(prev.w, 1.0)
-            cands = sorted(cands, key=lambda c: -c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2))
-        for c in cands[:3]:
+            key = {id(c): c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2)
+                   for c in cands}
+        ranked = sorted(cands, key=lambda c: -key[id(c)])
+        top = max(key[id(ranked[0])], 1e-12)
+        out: list[tuple[Candidate, float, OBB, float]] = []
+        for c in ranked[:P.candidates]:
+            if key[id(c)] < P.rival * top and any(r[3] >= presence for r in out):
+                break
             # a first frame or a lost target: no test-time augmentation (it is for the steady state)
             obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h, tta=False, tolerance=P.tolerance or None)
-            if pres >= P.presence and self._inside(obb, img):
-                return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, min(1.0, c.score ** 0.5 * pres ** 0.5))
-        return None
+            if self._inside(obb, img):
+                out.append((c, float(key[id(c)]), obb, pres))
+        return out
+
+    def weigh(self, key: float, presence: float, obb: OBB) -> float:
+        """The log weight of a refined candidate: half the logs of its rank key (locator score
+        and consistency) and of its presence, plus the object prior's log weight of its box
+        (none without a prior)."""
+        w = 0.5 * np.log(max(key, 1e-12)) + 0.5 * np.log(max(presence, 1e-12))
+        return float(w + (self.prior.log_weight(obb) if self.prior is not None else 0.0))
 
     @staticmethod
     def _inside(obb: OBB, img: np.ndarray) -> bool:

@@ -17,6 +17,8 @@ from ..transforms import wrap_angle
 from .obb import OBB
 
 IOU_THRESHOLDS = np.round(np.arange(0.50, 0.951, 0.05), 2)
+#: px: an image whose target is missed or found farther than this from its centre is *off*.
+OFF_PX = 3.0
 
 
 def obb_iou(a: OBB, b: OBB) -> float:
@@ -59,9 +61,24 @@ class Evaluation:
         self.detections.append(det)
         self.seconds.append(seconds)
 
+    def errors(self) -> list[tuple[float, float] | None]:
+        """Per image with a target: the centre error (px) and angle error (deg, modulo
+        ``period``) of its detection, whatever it overlaps (a detection of another object has the
+        error of its distance to the target), or None when nothing was detected."""
+        out: list[tuple[float, float] | None] = []
+        for t, d in zip(self.truths, self.detections):
+            if t is None:
+                continue
+            out.append(None if d is None else (float(np.hypot(d.cx - t.cx, d.cy - t.cy)),
+                                               float(abs(np.rad2deg(wrap_angle(d.angle - t.angle, self.period))))))
+        return out
+
     def summary(self) -> dict[str, float | int | None]:
         """mAP50, mAP50-95, detection rate (IoU ≥ 0.5), centre error (px) and angle error (deg)
-        median and p95 over the detected targets, median latency (ms), counts."""
+        median and p95 over the detected targets (``centre_px_*``, ``angle_deg_*``), the same
+        over every detection of a target image, wrong objects included (``*_all``: the tail a
+        closed loop meets), the images ``off`` (target missed or found more than :data:`OFF_PX`
+        from its centre), median latency (ms), counts."""
         n_t = sum(t is not None for t in self.truths)
         scores, ious, cerr, aerr = [], [], [], []
         hits = 0
@@ -75,6 +92,8 @@ class Evaluation:
                 hits += 1
                 cerr.append(float(np.hypot(d.cx - t.cx, d.cy - t.cy)))
                 aerr.append(float(abs(np.rad2deg(wrap_angle(d.angle - t.angle, self.period)))))
+        errs = self.errors()
+        found = [e for e in errs if e is not None]
         aps = [average_precision(scores, ious, n_t, th) for th in IOU_THRESHOLDS]
         q = lambda v, p: float(np.percentile(v, p)) if v else None  # noqa: E731
         return {"images": len(self.truths), "targets": n_t, "detections": len(scores),
@@ -82,4 +101,7 @@ class Evaluation:
                 "mAP50": aps[0], "mAP50_95": float(np.mean(aps)),
                 "centre_px_median": q(cerr, 50), "centre_px_p95": q(cerr, 95),
                 "angle_deg_median": q(aerr, 50), "angle_deg_p95": q(aerr, 95),
+                "centre_px_p95_all": q([e[0] for e in found], 95), "centre_px_max_all": max((e[0] for e in found), default=None),
+                "angle_deg_p95_all": q([e[1] for e in found], 95),
+                "off": sum(e is None or e[0] > OFF_PX for e in errs), "off_px": OFF_PX,
                 "latency_ms_median": float(np.median(self.seconds) * 1e3) if self.seconds else None}

@@ -118,8 +118,13 @@ class TrainParams:
 
 
 def train(source: Source, params: TrainParams, *, init: tuple[LocatorNet, RefinerNet] | None = None,
-          progress: Callable[[int, int, dict[str, float]], None] | None = None) -> tuple[LocatorNet, RefinerNet, list[float]]:
-    """Train both nets on ``source``; returns them (eval mode) and the mean loss of every epoch."""
+          progress: Callable[[int, int, dict[str, float]], None] | None = None,
+          after_epoch: Callable[[int, LocatorNet, RefinerNet], None] | None = None,
+          ) -> tuple[LocatorNet, RefinerNet, list[float]]:
+    """Train both nets on ``source``; returns them (eval mode) and the mean loss of every epoch.
+
+    ``after_epoch(epoch, locator, refiner)`` runs after every epoch (1-based), e.g. to mine
+    hard negatives into the source; the nets are in training mode and must be left so."""
     use_threads(params.threads)
     torch.manual_seed(params.seed)
     rng = np.random.default_rng(params.seed)
@@ -155,6 +160,8 @@ def train(source: Source, params: TrainParams, *, init: tuple[LocatorNet, Refine
             step += 1
             losses.append(float(loss.detach()))
         history.append(float(np.mean(losses)))
+        if after_epoch is not None:
+            after_epoch(epoch + 1, loc, ref)
         if progress is not None:
             progress(epoch + 1, params.epochs, {"loss": history[-1], "crop_px": float(np.mean(px)) if px else float("nan"),
                                                  "crop_deg": float(np.mean(deg)) if deg else float("nan")})

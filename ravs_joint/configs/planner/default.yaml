@@ -64,6 +64,7 @@ detector:
     passes: 2           # refiner passes
     tolerance: 0.75     # px: a first frame stops refining once the next pass would move the centre less (0: always all passes)
     track_tolerance: 0.05  # px: the same for a tracked frame (at rest one pass; not with tta)
+    presence: null      # refiner presence below which a candidate is refused; null = as the weights recommend (learned by train), else 0.5
     tta: null           # also read the crop turned by pi in the last pass; null = as the weights recommend (horse: true)
     coarse: auto        # precision of the locator and all refiner passes but the last: auto (bfloat16 if the CPU has it natively), bfloat16, float32
   oracle:
