@@ -90,3 +90,10 @@ def test_deterministic_and_five_distractors(ood, tmp_path):
     _, corners, _ = ood.render("T", 5, 0)
     ref = obb_from_corners(corners)
     assert len(lab) == 1 and abs(lab[0].cx - ref.cx) < 1e-3 and abs(lab[0].w - ref.w) < 1e-3
+
+
+def test_own_object_benchmark_help():
+    import subprocess
+    r = subprocess.run([sys.executable, str(ROOT / "benchmarks" / "own_object.py"), "--help"], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0 and "--skip-train" in r.stdout and "--n-train" in r.stdout
