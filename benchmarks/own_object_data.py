@@ -677,8 +677,9 @@ def write_dataset(obj: str, n: int, seed: int, out: str | Path, quiet: bool = Fa
     return out
 
 
-def contact_sheet(folder: str | Path, out: str | Path, n: int = 12, cols: int = 4) -> Path:
-    """A grid of the first ``n`` images of a folder with their label boxes drawn (first side thick)."""
+def contact_sheet(folder: str | Path, out: str | Path, n: int = 12, cols: int = 4, scale: float = 0.5) -> Path:
+    """A grid of the first ``n`` images of a folder with their label boxes drawn (green; the first,
+    long, side red), each scaled by ``scale``."""
     folder = Path(folder)
     files = sorted((folder / "images").glob("*.png"))[:n]
     tiles = []
@@ -688,13 +689,13 @@ def contact_sheet(folder: str | Path, out: str | Path, n: int = 12, cols: int = 
         p = (np.array([float(v) for v in lab[1:9]]).reshape(4, 2) * np.array([W, H]))
         cv2.polylines(img, [np.round(p * 16).astype(np.int32).reshape(-1, 1, 2)], True, (0, 255, 0), 1, cv2.LINE_AA, 4)
         cv2.line(img, tuple(np.round(p[0]).astype(int)), tuple(np.round(p[1]).astype(int)), (0, 0, 255), 2, cv2.LINE_AA)
-        cv2.putText(img, f.stem, (6, 18), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
-        tiles.append(img)
+        cv2.putText(img, f.stem, (8, 30), cv2.FONT_HERSHEY_SIMPLEX, 0.9, (255, 255, 255), 2, cv2.LINE_AA)
+        tiles.append(cv2.resize(img, None, fx=scale, fy=scale, interpolation=cv2.INTER_AREA))
     while len(tiles) % cols:
-        tiles.append(np.zeros((H, W, 3), np.uint8))
+        tiles.append(np.zeros_like(tiles[0]))
     rows = [np.hstack(tiles[i:i + cols]) for i in range(0, len(tiles), cols)]
     sheet = np.vstack(rows)
-    cv2.imwrite(str(out), sheet)
+    cv2.imwrite(str(out), sheet, [cv2.IMWRITE_JPEG_QUALITY, 85])   # (ignored for .png)
     return Path(out)
 
 
@@ -704,12 +705,12 @@ def main(argv=None) -> None:
     p.add_argument("--n", type=int, default=200)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", required=True, help="dataset folder to write (DIR/images, DIR/labels)")
-    p.add_argument("--sheet", default=None, help="also write a contact sheet PNG of the first 12 images")
+    p.add_argument("--sheet", default=None, help="also write a contact sheet PNG of the first 16 images (half size)")
     p.add_argument("--quiet", action="store_true")
     a = p.parse_args(argv)
     write_dataset(a.object, a.n, a.seed, a.out, quiet=a.quiet)
     if a.sheet:
-        contact_sheet(a.out, a.sheet)
+        contact_sheet(a.out, a.sheet, n=16)
     if not a.quiet:
         print(f"wrote {a.n} images of '{a.object}' (seed {a.seed}) to {a.out}")
 
