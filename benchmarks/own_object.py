@@ -36,7 +36,6 @@ import csv
 import importlib.util
 import json
 import math
-import os
 import subprocess
 import sys
 import time
@@ -219,9 +218,9 @@ def main(argv=None) -> None:
         p.error("--seed-train and --seed-test must differ (held-out images)")
     out = Path(a.out)
     out.mkdir(parents=True, exist_ok=True)
-    os.environ.setdefault("OMP_NUM_THREADS", "1")   # this process evaluates on one thread
     import torch
-    torch.set_num_threads(1)
+    torch.set_num_threads(1)      # this process evaluates on one thread (not in the environment:
+                                  # the training subprocess keeps train's default, all cores)
     yolo_why = None
     if "yolo" in backends:
         if importlib.util.find_spec("ultralytics") is None or subprocess.run(
