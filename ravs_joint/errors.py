@@ -21,3 +21,13 @@ class RobotModelError(RavsError):
 
 class ImageError(RavsError):
     """An image given to a detector is not a BGR uint8 H×W×3 array (or cannot be read)."""
+
+
+class DeviceError(RavsError):
+    """A device (camera, robot controller) is missing, unreachable, refuses a setting, or its SDK
+    (an optional extra) is not installed: the message says which and what to do."""
+
+
+class CommandRefused(RuntimeError):
+    """A driver refused a command that breaks the robot's limits (and brought the robot to rest).
+    Not an input error: the servo core never sends one, so it is a bug and keeps its traceback."""

@@ -1,0 +1,190 @@
+"""The UR driver with substitute RTDE interfaces: command mapping, stop paths, connection error.
+
+No controller or URSim is available here: the two ur_rtde interface objects are replaced by fakes
+that record every call.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from conftest import robot
+from ravs_joint.core import LoopTiming, RobotDriver, ServoCore, run_loop
+from ravs_joint.drivers import CB3_T_R, E_SERIES_T_R, URDriver
+from ravs_joint.errors import CommandRefused, DeviceError
+
+
+class FakeControl:
+    """Records the calls a URDriver makes on an RTDEControlInterface."""
+
+    def __init__(self, speedj_result: bool = True) -> None:
+        self.calls: list[tuple] = []
+        self.speedj_result = speedj_result
+
+    def speedJ(self, qd, acceleration=0.5, time=0.0):
+        self.calls.append(("speedJ", list(qd), acceleration, time))
+        return self.speedj_result
+
+    def speedStop(self, a=10.0):
+        self.calls.append(("speedStop", a))
+        return True
+
+    def servoStop(self, a=10.0):
+        self.calls.append(("servoStop", a))
+        return True
+
+    def stopScript(self):
+        self.calls.append(("stopScript",))
+
+    def names(self) -> list[str]:
+        return [c[0] for c in self.calls]
+
+
+class FakeReceive:
+    def __init__(self, q, qd) -> None:
+        self.q, self.qd = list(q), list(qd)
+
+    def getActualQ(self):
+        return self.q
+
+    def getActualQd(self):
+        return self.qd
+
+
+def _driver(**kw):
+    ur5e = robot("ur5e")
+    control, receive = FakeControl(**kw), FakeReceive(ur5e.home_q, np.zeros(6))
+    ticks = iter(np.arange(1000) * 0.5)
+    return URDriver(control, receive, ur5e, clock=lambda: float(next(ticks))), control, receive
+
+
+def test_the_ur5e_model_has_the_controllers_joint_order_and_signs():
+    # UR's published DH parameters of the UR5e (the controller's kinematics, base -> flange)
+    d, a, alpha = [0.1625, 0, 0, 0.1333, 0.0997, 0.0996], [0, -0.425, -0.3922, 0, 0, 0], [np.pi / 2, 0, 0, np.pi / 2, -np.pi / 2, 0]
+
+    def dh(q):
+        T = np.eye(4)
+        for i in range(6):
+            ct, st, ca, sa = np.cos(q[i]), np.sin(q[i]), np.cos(alpha[i]), np.sin(alpha[i])
+            T = T @ np.array([[ct, -st * ca, st * sa, a[i] * ct], [st, ct * ca, -ct * sa, a[i] * st], [0, sa, ca, d[i]], [0, 0, 0, 1]])
+        return T
+
+    ur5e = robot("ur5e")
+    assert ur5e.joint_names == ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint",
+                                "wrist_1_joint", "wrist_2_joint", "wrist_3_joint")
+    for q in np.random.default_rng(0).uniform(-np.pi, np.pi, (50, 6)):
+        rel = ur5e.frame_pose(q, "base").inverse() * ur5e.frame_pose(q, "tool0")
+        T = dh(q)
+        np.testing.assert_allclose(rel.translation, T[:3, 3], atol=1e-12)
+        np.testing.assert_allclose(rel.rotation, T[:3, :3], atol=1e-12)
+
+
+def test_commands_go_out_as_speedj_in_order_with_the_acceleration_and_period():
+    drv, control, receive = _driver()
+    assert isinstance(drv, RobotDriver) and drv.T_R == E_SERIES_T_R == 0.002 and CB3_T_R == 0.008
+    qd = np.array([0.1, -0.2, 0.3, -0.4, 0.5, -0.6])
+    drv.send_velocity(qd)
+    (name, sent, acc, dt), = control.calls
+    assert name == "speedJ" and sent == qd.tolist() and dt == 0.002
+    assert acc == 15.0               # the largest joint acceleration limit of the UR5e config (wrists)
+    assert drv.stop_acceleration == 10.0
+    # the CB3 period
+    cb3 = URDriver(FakeControl(), receive, robot("ur5e"), T_R=CB3_T_R)
+    cb3.send_velocity(qd)
+    assert cb3.control.calls[0][3] == 0.008
+
+
+def test_the_state_is_read_back_with_a_timestamp():
+    drv, control, receive = _driver()
+    receive.q, receive.qd = [0.1, 0.2, 0.3, 0.4, 0.5, 0.6], [0.0, 0.01, 0.0, 0.0, -0.02, 0.0]
+    s0, s1 = drv.read_state(), drv.read_state()
+    np.testing.assert_array_equal(s0.q, receive.q)
+    np.testing.assert_array_equal(s0.qd, receive.qd)
+    assert (s0.t, s1.t) == (0.0, 0.5)
+    receive.q = [0.0] * 5
+    with pytest.raises(DeviceError, match="5 joint positions"):
+        drv.read_state()
+    assert control.names() == ["speedStop", "stopScript"]
+
+
+def test_a_normal_exit_stops_once():
+    drv, control, _ = _driver()
+    with drv:
+        drv.send_velocity(np.full(6, 0.01))
+        drv.stop()                   # an explicit stop inside the block, then the block's exit
+    assert control.names() == ["speedJ", "speedStop", "stopScript"]
+    assert control.calls[1] == ("speedStop", 10.0)
+
+
+@pytest.mark.parametrize("exc", [RuntimeError("boom"), KeyboardInterrupt()])
+def test_an_exception_or_ctrl_c_inside_the_block_stops_once(exc):
+    drv, control, _ = _driver()
+    with pytest.raises(type(exc)):
+        with drv:
+            drv.send_velocity(np.full(6, 0.01))
+            raise exc
+    assert control.names() == ["speedJ", "speedStop", "stopScript"]
+
+
+@pytest.mark.parametrize("bad", [[0, 0, 3.2, 0, 0, 0], [0, 0, 0, 0, 0, np.nan], [0.0] * 5])
+def test_an_over_limit_or_malformed_command_is_refused_after_stopping(bad):
+    drv, control, _ = _driver()
+    with pytest.raises(CommandRefused, match="refused command") as info:
+        with drv:
+            drv.send_velocity(np.full(6, 0.01))
+            drv.send_velocity(np.asarray(bad, dtype=float))
+    assert control.names() == ["speedJ", "speedStop", "stopScript"]   # never sent, stopped exactly once
+    if len(bad) == 6 and np.isfinite(bad).all():
+        assert "elbow_joint at 3.2 rad/s exceeds its velocity limit 3.14159 rad/s" in str(info.value)
+    with pytest.raises(CommandRefused, match="after stop"):
+        drv.send_velocity(np.zeros(6))
+
+
+def test_a_command_at_the_limit_is_sent():
+    drv, control, _ = _driver()
+    drv.send_velocity(np.full(6, np.pi * (1 + 1e-7)))
+    assert control.names() == ["speedJ"]
+
+
+def test_a_refused_speedj_stops():
+    drv, control, _ = _driver(speedj_result=False)
+    with pytest.raises(DeviceError, match="refused speedJ"):
+        drv.send_velocity(np.zeros(6))
+    assert control.names() == ["speedJ", "speedStop", "stopScript"]
+
+
+def test_stop_script_runs_when_speed_stop_raises():
+    drv, control, _ = _driver()
+
+    def broken(a):
+        raise RuntimeError("lost connection")
+
+    control.speedStop = broken
+    with pytest.raises(RuntimeError, match="lost connection"):
+        drv.stop()
+    assert control.names() == ["stopScript"]
+    drv.stop()
+    assert control.names() == ["stopScript"]
+
+
+def test_the_loop_stops_the_driver_on_its_way_out():
+    # run_loop with the UR driver against a fixed state: the core never moves (no detections), and
+    # run_loop's stop() on exit is the driver's speedStop + stopScript
+    from conftest import ScriptedFrames, TruthDetector
+    from ravs_joint.sim.run import build_run, resolve_config
+
+    drv, control, _ = _driver()
+    built = build_run(resolve_config(robot="ur5e", duration=0.01))
+    core, cam = built.core, built.spec.camera
+    run_loop(core, drv, ScriptedFrames(cam, []), TruthDetector(), LoopTiming(duration=0.01))
+    names = control.names()
+    assert names[-2:] == ["speedStop", "stopScript"] and names[:-2] == ["speedJ"] * 6
+    assert all(c[1] == [0.0] * 6 for c in control.calls[:-2])
+
+
+def test_no_controller_fails_in_one_line():
+    pytest.importorskip("rtde_control")
+    with pytest.raises(DeviceError) as info:
+        URDriver.from_host("127.0.0.1", robot("ur5e"))
+    assert str(info.value) == "Could not connect to 127.0.0.1:30004: is the robot on and is RTDE enabled?"
