@@ -37,6 +37,9 @@ class FakeControl:
     def stopScript(self):
         self.calls.append(("stopScript",))
 
+    def disconnect(self):
+        self.calls.append(("disconnect",))
+
     def names(self) -> list[str]:
         return [c[0] for c in self.calls]
 
@@ -50,6 +53,13 @@ class FakeReceive:
 
     def getActualQd(self):
         return self.qd
+
+    def disconnect(self):
+        self.disconnected = True
+
+
+#: what stop() does: speedStop, stopScript, then the control interface disconnected
+STOPPED = ["speedStop", "stopScript", "disconnect"]
 
 
 def _driver(**kw):
@@ -105,7 +115,7 @@ def test_the_state_is_read_back_with_a_timestamp():
     receive.q = [0.0] * 5
     with pytest.raises(DeviceError, match="5 joint positions"):
         drv.read_state()
-    assert control.names() == ["speedStop", "stopScript"]
+    assert control.names() == STOPPED
 
 
 def test_a_normal_exit_stops_once():
@@ -113,7 +123,7 @@ def test_a_normal_exit_stops_once():
     with drv:
         drv.send_velocity(np.full(6, 0.01))
         drv.stop()                   # an explicit stop inside the block, then the block's exit
-    assert control.names() == ["speedJ", "speedStop", "stopScript"]
+    assert control.names() == ["speedJ", *STOPPED]
     assert control.calls[1] == ("speedStop", 10.0)
 
 
@@ -124,7 +134,7 @@ def test_an_exception_or_ctrl_c_inside_the_block_stops_once(exc):
         with drv:
             drv.send_velocity(np.full(6, 0.01))
             raise exc
-    assert control.names() == ["speedJ", "speedStop", "stopScript"]
+    assert control.names() == ["speedJ", *STOPPED]
 
 
 @pytest.mark.parametrize("bad", [[0, 0, 3.2, 0, 0, 0], [0, 0, 0, 0, 0, np.nan], [0.0] * 5])
@@ -134,7 +144,7 @@ def test_an_over_limit_or_malformed_command_is_refused_after_stopping(bad):
         with drv:
             drv.send_velocity(np.full(6, 0.01))
             drv.send_velocity(np.asarray(bad, dtype=float))
-    assert control.names() == ["speedJ", "speedStop", "stopScript"]   # never sent, stopped exactly once
+    assert control.names() == ["speedJ", *STOPPED]   # never sent, stopped exactly once
     if len(bad) == 6 and np.isfinite(bad).all():
         assert "elbow_joint at 3.2 rad/s exceeds its velocity limit 3.14159 rad/s" in str(info.value)
     with pytest.raises(CommandRefused, match="after stop"):
@@ -151,11 +161,11 @@ def test_a_refused_speedj_stops():
     drv, control, _ = _driver(speedj_result=False)
     with pytest.raises(DeviceError, match="refused speedJ"):
         drv.send_velocity(np.zeros(6))
-    assert control.names() == ["speedJ", "speedStop", "stopScript"]
+    assert control.names() == ["speedJ", *STOPPED]
 
 
 def test_stop_script_runs_when_speed_stop_raises():
-    drv, control, _ = _driver()
+    drv, control, receive = _driver()
 
     def broken(a):
         raise RuntimeError("lost connection")
@@ -163,9 +173,9 @@ def test_stop_script_runs_when_speed_stop_raises():
     control.speedStop = broken
     with pytest.raises(RuntimeError, match="lost connection"):
         drv.stop()
-    assert control.names() == ["stopScript"]
+    assert control.names() == ["stopScript", "disconnect"] and receive.disconnected
     drv.stop()
-    assert control.names() == ["stopScript"]
+    assert control.names() == ["stopScript", "disconnect"]
 
 
 def test_the_loop_stops_the_driver_on_its_way_out():
@@ -179,12 +189,67 @@ def test_the_loop_stops_the_driver_on_its_way_out():
     core, cam = built.core, built.spec.camera
     run_loop(core, drv, ScriptedFrames(cam, []), TruthDetector(), LoopTiming(duration=0.01))
     names = control.names()
-    assert names[-2:] == ["speedStop", "stopScript"] and names[:-2] == ["speedJ"] * 6
-    assert all(c[1] == [0.0] * 6 for c in control.calls[:-2])
+    assert names[-3:] == STOPPED and names[:-3] == ["speedJ"] * 6
+    assert all(c[1] == [0.0] * 6 for c in control.calls[:-3])
 
 
-def test_no_controller_fails_in_one_line():
-    pytest.importorskip("rtde_control")
+def test_no_controller_fails_in_one_line(capfd):
+    pytest.importorskip("rtde_control", reason="the [ur] extra (ur_rtde) is not installed")
     with pytest.raises(DeviceError) as info:
         URDriver.from_host("127.0.0.1", robot("ur5e"))
     assert str(info.value) == "Could not connect to 127.0.0.1:30004: is the robot on and is RTDE enabled?"
+    assert capfd.readouterr().err == ""          # ur_rtde's own 'connect: Connection refused' is silenced
+
+
+def test_without_ur_rtde_the_install_line_is_named(monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "rtde_control", None)
+    with pytest.raises(DeviceError, match=r"ur_rtde is not installed: pip install ravs-joint\[ur\]"):
+        URDriver.from_host("127.0.0.1", robot("ur5e"))
+
+
+def _fake_rtde(monkeypatch, control_cls, receive_factory):
+    """ur_rtde's two modules replaced by ones whose interfaces are ``control_cls`` and ``receive_factory``."""
+    import sys
+    import types
+
+    control_mod, receive_mod = types.ModuleType("rtde_control"), types.ModuleType("rtde_receive")
+    control_mod.RTDEControlInterface, receive_mod.RTDEReceiveInterface = control_cls, receive_factory
+    monkeypatch.setitem(sys.modules, "rtde_control", control_mod)
+    monkeypatch.setitem(sys.modules, "rtde_receive", receive_mod)
+
+
+def test_no_controller_fails_in_one_line_with_substitute_modules(monkeypatch):
+    def refused(host):   # what ur_rtde 1.6 raises when nothing listens on 30004
+        raise RuntimeError(f"Error: Could not connect to: {host} at 30004, verify the IP")
+
+    _fake_rtde(monkeypatch, refused, refused)
+    with pytest.raises(DeviceError) as info:
+        URDriver.from_host("192.168.1.10", robot("ur5e"))
+    assert str(info.value) == "Could not connect to 192.168.1.10:30004: is the robot on and is RTDE enabled?"
+    # the receive interface connects, the control interface does not: the first is disconnected
+    receivers = []
+
+    def receive(host):
+        receivers.append(FakeReceive(np.zeros(6), np.zeros(6)))
+        return receivers[-1]
+
+    _fake_rtde(monkeypatch, refused, receive)
+    with pytest.raises(DeviceError, match="Could not connect to 192.168.1.10:30004"):
+        URDriver.from_host("192.168.1.10", robot("ur5e"))
+    assert receivers[0].disconnected
+
+
+def test_from_host_takes_the_controllers_step_time(monkeypatch):
+    class Control(FakeControl):
+        def __init__(self, host):
+            super().__init__()
+
+        def getStepTime(self):
+            return 0.008
+
+    _fake_rtde(monkeypatch, Control, lambda host: FakeReceive(np.zeros(6), np.zeros(6)))
+    drv = URDriver.from_host("ur-cb3", robot("ur5e"))
+    assert drv.T_R == 0.008
+    assert URDriver.from_host("ur-cb3", robot("ur5e"), T_R=0.002).T_R == 0.002

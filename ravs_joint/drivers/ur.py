@@ -21,8 +21,8 @@ Time: :meth:`URDriver.read_state` stamps its reading with the host clock (``time
 another is given), the clock the camera sources map their frames onto
 (:mod:`ravs_joint.sources.realsense`, :mod:`ravs_joint.sources.basler`).
 
-Stopping: :meth:`URDriver.stop` calls ``speedStop(a)`` then ``stopScript()`` exactly once (later
-calls do nothing), on every way out of the ``with`` block (normal exit, an exception, Ctrl-C) and
+Stopping: :meth:`URDriver.stop` calls ``speedStop(a)`` then ``stopScript()`` exactly once, then
+disconnects both interfaces (later calls do nothing), on every way out of the ``with`` block (normal exit, an exception, Ctrl-C) and
 before a refused command raises :class:`~ravs_joint.errors.CommandRefused`.
 
 Nothing here has run against a controller or URSim (none is available where it was written);
@@ -40,6 +40,7 @@ import numpy as np
 from ..core.protocols import RobotState
 from ..errors import CommandRefused, DeviceError
 from ..robot import RobotModel
+from ..sources.capture import native_stderr_silenced
 
 #: Controller periods (s): e-Series 500 Hz, CB3 125 Hz.
 E_SERIES_T_R = 0.002
@@ -58,8 +59,9 @@ class URDriver:
 
     Args:
         control: an ``rtde_control.RTDEControlInterface`` (or anything with ``speedJ``,
-            ``speedStop`` and ``stopScript``).
-        receive: an ``rtde_receive.RTDEReceiveInterface`` (``getActualQ``, ``getActualQd``).
+            ``speedStop``, ``stopScript`` and ``disconnect``).
+        receive: an ``rtde_receive.RTDEReceiveInterface`` (``getActualQ``, ``getActualQd``,
+            ``disconnect``).
         robot: the robot model: six revolute joints in the controller's order; its velocity
             limits are checked on every command, its acceleration limits give ``speedJ``'s
             ramp and ``speedStop``'s deceleration.
@@ -86,11 +88,14 @@ class URDriver:
         self.stopped = False
 
     @classmethod
-    def from_host(cls, host: str, robot: RobotModel, **kwargs: Any) -> "URDriver":
+    def from_host(cls, host: str, robot: RobotModel, *, T_R: float | None = None, **kwargs: Any) -> "URDriver":
         """Connect to the controller at ``host`` (RTDE, port 30004) and upload ur_rtde's script.
+        ``T_R`` defaults to the controller's own step time (``getStepTime``: 2 ms on e-Series,
+        8 ms on CB3).
 
         Raises:
-            DeviceError: ur_rtde is not installed, or no controller answers (one line).
+            DeviceError: ur_rtde is not installed, or no controller answers (one line; ur_rtde's
+                own complaint on standard error is silenced).
         """
         try:
             import rtde_control
@@ -99,15 +104,20 @@ class URDriver:
             raise DeviceError(f"UR driver: ur_rtde is not installed: {INSTALL}") from None
         unreachable = f"Could not connect to {host}:{RTDE_PORT}: is the robot on and is RTDE enabled?"
         try:
-            receive = rtde_receive.RTDEReceiveInterface(host)
+            with native_stderr_silenced():
+                receive = rtde_receive.RTDEReceiveInterface(host)
         except RuntimeError:
             raise DeviceError(unreachable) from None
         try:
-            control = rtde_control.RTDEControlInterface(host)
+            with native_stderr_silenced():
+                control = rtde_control.RTDEControlInterface(host)
         except RuntimeError:
             receive.disconnect()
             raise DeviceError(unreachable) from None
-        return cls(control, receive, robot, **kwargs)
+        if T_R is None:
+            step = float(control.getStepTime())
+            T_R = step if step > 0 else E_SERIES_T_R
+        return cls(control, receive, robot, T_R=T_R, **kwargs)
 
     def __enter__(self) -> "URDriver":
         return self
@@ -148,12 +158,18 @@ class URDriver:
                               "not protective-stopped?); the arm was stopped")
 
     def stop(self) -> None:
-        """``speedStop(a)`` (a = the smallest joint acceleration limit) then ``stopScript()``, once;
-        ``stopScript`` runs even when ``speedStop`` raises."""
+        """``speedStop(a)`` (a = the smallest joint acceleration limit), then ``stopScript()``, then
+        both interfaces disconnected, once; each step runs even when the one before raises."""
         if self.stopped:
             return
         self.stopped = True
         try:
             self.control.speedStop(self.stop_acceleration)
         finally:
-            self.control.stopScript()
+            try:
+                self.control.stopScript()
+            finally:
+                try:
+                    self.control.disconnect()
+                finally:
+                    self.receive.disconnect()
