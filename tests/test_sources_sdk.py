@@ -169,6 +169,13 @@ def test_realsense_time_starts_at_the_clock_of_the_first_arrival():
 def test_realsense_errors_are_one_line(tmp_path, monkeypatch):
     with pytest.raises(DeviceError, match="no such recording"):
         RealSenseSource.playback(tmp_path / "none.db3")
+    (tmp_path / "junk.db3").write_bytes(b"not a recording")
+    with pytest.raises(DeviceError, match="cannot play back"):
+        RealSenseSource.playback(tmp_path / "junk.db3")
+    import pyrealsense2 as rs
+    if len(rs.context().query_devices()) == 0:       # no camera plugged in (as here)
+        with pytest.raises(DeviceError, match=r"^RealSense source: no RealSense device found \(is it plugged"):
+            RealSenseSource.live()
     monkeypatch.setitem(sys.modules, "pyrealsense2", None)
     with pytest.raises(DeviceError, match=r"pip install ravs-joint\[realsense\]"):
         RealSenseSource.live()

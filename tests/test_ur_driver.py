@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from conftest import robot
-from ravs_joint.core import LoopTiming, RobotDriver, ServoCore, run_loop
+from ravs_joint.core import LoopTiming, RobotDriver, run_loop
 from ravs_joint.drivers import CB3_T_R, E_SERIES_T_R, URDriver
 from ravs_joint.errors import CommandRefused, DeviceError
 

@@ -22,8 +22,9 @@ another is given), the clock the camera sources map their frames onto
 (:mod:`ravs_joint.sources.realsense`, :mod:`ravs_joint.sources.basler`).
 
 Stopping: :meth:`URDriver.stop` calls ``speedStop(a)`` then ``stopScript()`` exactly once, then
-disconnects both interfaces (later calls do nothing), on every way out of the ``with`` block (normal exit, an exception, Ctrl-C) and
-before a refused command raises :class:`~ravs_joint.errors.CommandRefused`.
+disconnects both interfaces (later calls do nothing), on every way out of the ``with`` block
+(normal exit, an exception, Ctrl-C) and before a refused command raises
+:class:`~ravs_joint.errors.CommandRefused`.
 
 Nothing here has run against a controller or URSim (none is available where it was written);
 ``tests/test_ur_driver.py`` checks the command mapping and the stop paths with substitute
