@@ -81,15 +81,19 @@ class LoopResult:
     replans: int
 
 
-class _Recorder:
+class TickRecorder:
     """Per tick: the simulated robot's unwrapped joint values, the camera pose, the commanded twist.
+
+    ``sim`` is any simulated robot with ``robot`` (the model), ``q`` (nq,) and ``angles`` (nv,)
+    as they are at the tick: :class:`SimulatedRobot`, or the real-time one of
+    :mod:`ravs_joint.realtime.sim_driver`.
 
     A tick keeps the configuration, the command and the joint values it saw (the arrays
     themselves: none is changed after the tick, each step makes new ones); :meth:`finish` then
     computes the poses and twists with the same kinematics calls, out of the loop.
     """
 
-    def __init__(self, sim: SimulatedRobot) -> None:
+    def __init__(self, sim: Any) -> None:
         self.sim = sim
         self._seen: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
 
@@ -136,18 +140,18 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
     if source is None:
         source = SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
     driver, source = (sim, source) if world.faults is None else world.faults.attach(sim, source)
-    rec = _Recorder(sim)
+    rec = TickRecorder(sim)
 
     def aborted(out: LoopRecord, exc: BaseException) -> None:
         if on_abort is not None:
-            on_abort(_result(world, core, out, rec), exc)
+            on_abort(loop_result(world, core, out, rec), exc)
 
     out = run_loop(core, driver, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick, stop=stop,
                    on_abort=aborted)
-    return _result(world, core, out, rec)
+    return loop_result(world, core, out, rec)
 
 
-def _result(world: World, core: ServoCore, out: LoopRecord, rec: _Recorder) -> LoopResult:
+def loop_result(world: World, core: ServoCore, out: LoopRecord, rec: TickRecorder) -> LoopResult:
     """The run's result from the loop's record of ``K`` ticks and the first ``K`` ticks the recorder saw."""
     rec.finish(out.t.shape[0])
     target = np.asarray(core.target.target_px, dtype=float)

@@ -126,6 +126,17 @@ class ReplayFrames:
         self._index += 1
         return Frame(t, image, None)
 
+    def skip(self) -> None:
+        """Let the frame at :meth:`next_capture` go by unread (a real-time consumer that fell
+        behind takes the newest frame due, as a live camera keeps only its latest)."""
+        if self.next_capture() is None:
+            return
+        if self._cap is not None and not self._cap.grab():      # a video: demuxed, not decoded
+            self._ended = True
+            self.close()
+            return
+        self._index += 1
+
     def _read(self) -> np.ndarray | None:
         if self._files is not None:
             image = cv2.imread(str(self._files[self._index]), cv2.IMREAD_COLOR)
