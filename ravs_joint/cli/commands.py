@@ -69,6 +69,37 @@ def cmd_servo(a: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def cmd_run(a: argparse.Namespace) -> int:
+    """``ravs-joint run``: the servo in real time (:mod:`ravs_joint.realtime.run`)."""
+    from ..realtime.run import resolve_run_config, run_command
+    from ..robot import RobotModel
+
+    cfg = resolve_run_config(driver=a.driver, camera_source=a.camera_source, **run_kwargs(a))
+    out = Path(a.out)
+    robot = RobotModel.from_config(cfg["robot"])
+    summary, _, _ = run_command(cfg, out, robot=robot, interruptible=True)
+    if summary["ended"] == "interrupted":
+        return _interrupted(summary, cfg["sim"]["duration"], out, False)
+    if not a.quiet:
+        fe, lr, rt = summary["final_error"], summary["limit_ratios"], summary["realtime"]
+        tm = rt["timing"]
+        print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, driver {rt['driver']}, "
+              f"camera {rt['camera_source']}, planner {cfg['planner']['name']}, detector {cfg['detector']['kind']}")
+        if summary["watchdog"] is not None:
+            w = summary["watchdog"]
+            print(f"  watchdog {w['status']} at {w['t_trigger']:.3f} s: {w['detail']}; at rest at {w['t_at_rest']:.3f} s")
+        print(f"  ended {summary['ended']} at {_fmt(summary['t_reached'])} s  converged {summary['converged']}  "
+              f"final dx {fe['dx_mm']:.4f} mm  dy {fe['dy_mm']:.4f} mm  dphi {fe['dphi_deg']:.4f} deg")
+        pe = tm["period_error_ms"]
+        print(f"  loop {tm['ticks']} ticks at {tm['T_R_ms']:g} ms ({rt['scheduling']}): period error p50 {_fmt(pe['p50'])} "
+              f"p99 {_fmt(pe['p99'])} max {_fmt(pe['max'])} ms, missed deadlines {tm['missed_deadlines']} "
+              f"(longest run {tm['longest_missed_run']})")
+        print(f"  limit ratios: velocity {lr['velocity']:.3f}  acceleration {lr['acceleration']:.3f}  jerk {lr['jerk']:.3f}  "
+              f"positions {'ok' if summary['position_limit_ok'] else 'OUT OF RANGE'}")
+        print(f"  wrote {out / 'run.json'} and trajectory.npz")
+    return EXIT_OK
+
+
 def cmd_check_robot(a: argparse.Namespace) -> int:
     """Report the robot; exit 2 (after the report) if its home camera does not look down."""
     from ..robot import RobotModel

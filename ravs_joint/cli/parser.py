@@ -54,8 +54,9 @@ def duration_help(default: str) -> str:
             "refused with the limit for its robot)")
 
 
-def run_args(p: argparse.ArgumentParser) -> None:
-    """What one run servoes and how: camera, task, scene, initial error, planner, detector, time, overrides."""
+def run_args(p: argparse.ArgumentParser, faults: bool = True) -> None:
+    """What one run servoes and how: camera, task, scene, initial error, planner, detector, time,
+    overrides (and ``--fault``, unless ``faults`` is False)."""
     p.add_argument("--camera", default="d435", help=f"camera name ({', '.join(available('cameras'))}) or YAML file")
     p.add_argument("--task", default="dsub", help=f"task ({', '.join(available('tasks'))}) or YAML file")
     p.add_argument("--scene", default="normal", help="normal | clutter")
@@ -67,7 +68,8 @@ def run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any resolved configuration value by its dotted run.json key")
-    fault_arg(p)
+    if faults:
+        fault_arg(p)
 
 
 def bench_default_limits(p: argparse.ArgumentParser) -> None:
@@ -95,7 +97,22 @@ def run_kwargs(a: argparse.Namespace) -> dict[str, Any]:
     """The robot and run options of a parsed command line, as ``resolve_config`` takes them."""
     return dict(robot_kwargs(a), camera=a.camera, task=a.task, scene=a.scene, initial=a.initial, index=a.index,
                 planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed, overrides=a.overrides,
-                faults=a.fault)
+                faults=getattr(a, "fault", None))
+
+
+def realtime_run_args(sub: Any) -> None:
+    """``run``: the servo in real time on a driver and a camera source, with the watchdog."""
+    from ..realtime.registry import DRIVERS, SOURCES, forms
+    r = sub.add_parser("run", help="run the servo in real time on a robot driver and a camera source, with a watchdog; "
+                                   "writes run.json + trajectory.npz as servo does (--driver sim: the dry run)")
+    r.add_argument("--driver", default="sim", help=f"{forms(DRIVERS)} (default sim: the simulated robot in real time, "
+                                                   "nothing moves)")
+    r.add_argument("--camera-source", default="render", help=f"{forms(SOURCES)} (default render: the project's renderer "
+                                                             "draws the simulated robot's view)")
+    robot_args(r)
+    run_args(r, faults=False)
+    r.add_argument("--out", required=True, help="output folder, as servo's (run.json, trajectory.npz)")
+    r.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
 
 def speed_args(bsub: Any) -> None:
@@ -232,6 +249,7 @@ def build_parser() -> argparse.ArgumentParser:
     speed_args(bsub)
 
     add_robot_args(sub)
+    realtime_run_args(sub)
 
     d = sub.add_parser("demo", help="UR5e, dsub, large initial error, both planners side by side")
     d.add_argument("--out", default="runs/demo", help="output folder (default runs/demo)")

@@ -1,0 +1,152 @@
+"""``ravs-joint run``: one servo run in real time, end to end, writing what ``servo`` writes.
+
+The configuration is resolved and checked as ``servo``'s (:mod:`ravs_joint.sim.resolve`,
+:mod:`ravs_joint.sim.spec`) with two more sections, ``realtime`` (the driver and camera source
+chosen) and ``watchdog`` (:class:`~ravs_joint.core.watchdog.WatchdogParams`); the parts are built
+by :func:`ravs_joint.sim.build.build`, the driver and the source by their factories
+(:mod:`.registry`), and the loop is :func:`.loop.run_realtime`. The files are ``servo``'s,
+written by the same writer (:func:`ravs_joint.sim.outputs.write_outputs`) from the same records:
+run.json with every ``servo`` key, its ``ended`` one of ``completed``, ``interrupted``,
+``watchdog`` (then ``watchdog`` says why: status, code, detail, when) or ``error``, and beside them
+``realtime``: the driver, the source, the loop's measured timing (:func:`.loop.timing_stats`) and
+the frames; trajectory.npz one row per tick, the final stop included.
+
+The ground truth (``err`` and the judgement of run.json) is the simulated world's: the scene placed
+from the robot's home, seen from the simulated robot (``--driver sim``). With a replayed
+recording it is the truth of the scene the recording was made of only if it was made with the
+same configuration.
+"""
+
+from __future__ import annotations
+
+from contextlib import nullcontext
+from pathlib import Path
+from typing import Any, Mapping, Sequence
+
+from ..config import apply_overrides, check_keys, integer
+from ..core.watchdog import Watchdog, WatchdogParams
+from ..errors import ConfigError, RavsError
+from ..interrupt import stop_on_signals
+from ..outdir import output_folder
+from ..robot import RobotModel
+from ..sim.build import Built, build
+from ..sim.loop import LoopResult, TickRecorder, loop_result
+from ..sim.metrics import summarize
+from ..sim.outputs import RUN_FILES, Ending, write_outputs
+from ..sim.resolve import resolve_config
+from ..sim.spec import RunSpec
+from .clock import Clock, WallClock, thread_priority
+from .frames import FrameThread
+from .loop import RealtimeRecord, run_realtime, timing_stats
+from .registry import DRIVERS, SOURCES, Choice, factory_of, parse_choice
+
+#: The control thread's ``SCHED_FIFO`` priority by default (``realtime.priority``; 0: normal
+#: scheduling). Refused by the system (no privilege), the run goes on under normal scheduling and
+#: run.json's ``realtime.scheduling`` says so.
+DEFAULT_PRIORITY = 10
+
+#: The sections ``run`` adds to a ``servo`` configuration (``--set watchdog.frame_timeout=0.5``).
+SECTIONS = ("realtime", "watchdog")
+
+
+def resolve_run_config(driver: str = "sim", camera_source: str = "render", overrides: Sequence[str] = (),
+                       **kwargs: Any) -> dict[str, Any]:
+    """``servo``'s resolved configuration (``kwargs``: :func:`~ravs_joint.sim.resolve.resolve_config`'s)
+    with ``realtime: {driver, camera_source, priority}`` (``priority``: 0 normal scheduling, 1-99
+    the control thread under ``SCHED_FIFO`` at that priority, :func:`.clock.thread_priority`) and
+    ``watchdog`` (its defaults); ``--set`` reaches all of them.
+
+    Raises:
+        ConfigError: any bad input, a driver or source unknown or not available in this build.
+    """
+    ours = [o for o in overrides if o.split("=", 1)[0].strip().split(".")[0] in SECTIONS]
+    cfg = resolve_config(overrides=[o for o in overrides if o not in ours], **kwargs)
+    cfg["realtime"] = {"driver": str(driver), "camera_source": str(camera_source), "priority": DEFAULT_PRIORITY}
+    cfg["watchdog"] = WatchdogParams().as_config()
+    cfg = apply_overrides(cfg, ours)
+    check_choices(cfg)
+    return cfg
+
+
+def check_choices(cfg: Mapping[str, Any]) -> tuple[Choice, Choice, WatchdogParams]:
+    """The driver, the source (their factories importable) and the watchdog of ``cfg``."""
+    rt = cfg["realtime"]
+    check_keys(rt, {"driver", "camera_source", "priority"}, "realtime")
+    d = parse_choice(rt["driver"], DRIVERS, "--driver")
+    s = parse_choice(rt["camera_source"], SOURCES, "--camera-source")
+    factory_of(d, DRIVERS, "--driver")
+    factory_of(s, SOURCES, "--camera-source")
+    integer(rt.get("priority", 0), "realtime.priority", minimum=0, maximum=99)
+    return d, s, WatchdogParams.from_config(cfg["watchdog"])
+
+
+def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotModel | None = None,
+                clock: Clock | None = None, feed_type: type = FrameThread,
+                interruptible: bool = False) -> tuple[dict[str, Any], LoopResult, RealtimeRecord]:
+    """Build the run, drive it in real time, judge it, write ``out/run.json`` and
+    ``out/trajectory.npz`` (the folder as ``servo`` treats it: :mod:`ravs_joint.outdir`).
+
+    Args:
+        clock: the run's clock (default the wall clock; a test gives a manual one).
+        feed_type: :class:`~.frames.FrameThread` (default), or :class:`~.frames.InlineFeed` with a
+            manual clock.
+        interruptible: SIGINT and SIGTERM bring the arm to rest and end the run (``ended:
+            interrupted``).
+    """
+    d, s, wd = check_choices(cfg)
+    built = build(RunSpec.from_config(cfg), robot)
+    clock = clock or WallClock()
+    driver = factory_of(d, DRIVERS, "--driver")(d.arg, built=built, clock=clock)
+    source = factory_of(s, SOURCES, "--camera-source")(s.arg, built=built, clock=clock, driver=driver)
+    if abs(driver.T_R - built.spec.sim.T_R) > 1e-12:
+        raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R {built.spec.sim.T_R:g} s "
+                          "(give --set sim.T_R=...)")
+    with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
+        with stop_on_signals() if interruptible else nullcontext(None) as stop:
+            return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
+                                  None if out is None else Path(out), stop)
+
+
+def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: WatchdogParams, clock: Clock,
+                   out: Path | None, stop: Any) -> tuple[dict[str, Any], LoopResult, RealtimeRecord]:
+    spec = built.spec
+    recorder = TickRecorder(driver)
+
+    def aborted(part: RealtimeRecord, exc: BaseException) -> None:
+        if out is not None and not isinstance(exc, RavsError) and part.loop.t.size:
+            res = loop_result(built.world, built.core, part.loop, recorder)
+            write_outputs(out, built, res, {**Ending.of(res, spec.sim.duration, exc=exc).as_dict(),
+                                            **realtime_summary(built, part, res)})
+
+    scheduling = "normal"
+    try:
+        with thread_priority(int(spec.config["realtime"].get("priority", 0))) as scheduling:
+            rec = run_realtime(built.core, driver, feed, Watchdog(wd, spec.sim.T_R), built.robot.limits,
+                               spec.sim.duration, spec.detector.latency, clock, synchronized_stop=wd.synchronized,
+                               on_tick=recorder.tick, stop=stop, on_abort=aborted)
+    finally:
+        close = getattr(source, "close", None)
+        if close is not None:
+            close()
+    res = loop_result(built.world, built.core, rec.loop, recorder)
+    if rec.stop_reason == "watchdog":
+        ending = {"ended": "watchdog", "t_reached": float(res.t[-1]) if res.t.size else None}
+    else:
+        ending = Ending.of(res, spec.sim.duration, signal=None if stop is None else stop.name).as_dict()
+    summary = {**ending, **summarize(built, res), **realtime_summary(built, rec, res)}
+    summary["realtime"]["scheduling"] = scheduling
+    if out is not None:
+        write_outputs(out, built, res, summary)
+    return summary, res, rec
+
+
+def realtime_summary(built: Built, rec: RealtimeRecord, res: LoopResult) -> dict[str, Any]:
+    """run.json's ``watchdog`` (its trip, None when it did not trip) and ``realtime`` (the
+    driver, the source, the timing, the final stop, the frames)."""
+    rt = built.spec.config["realtime"]
+    trip = None if rec.trip is None else {**rec.trip.as_dict(), "t_at_rest": rec.t_at_rest}
+    return {"watchdog": trip,
+            "realtime": {"driver": rt["driver"], "camera_source": rt["camera_source"],
+                         "timing": timing_stats(rec.loop.t, rec.woke, rec.sent, built.spec.sim.T_R),
+                         "final_stop": {"reason": rec.stop_reason, "ticks": rec.stop_ticks, "t_at_rest": rec.t_at_rest},
+                         "frames": rec.frames}}
