@@ -150,7 +150,8 @@ def stop_profile(v: np.ndarray, a: np.ndarray, qd_max: np.ndarray, qdd_max: np.n
                  T_R: float, synchronized: bool = False) -> np.ndarray:
     """The commands (M, n) rad/s that bring the robot to rest from commanded velocity ``v`` (n,)
     rad/s and commanded acceleration ``a`` (n,) rad/s² (the module docstring), to send at the ticks
-    after the one that sent ``v``; the last row, and only the last, is exactly zero (M ≥ 1).
+    after the one that sent ``v``; it ends in an exactly zero row (M ≥ 1), and
+    each joint's command is exactly zero from the end of its own stop on.
 
     Args:
         qd_max, qdd_max, qddd_max: the joint limits (n,), rad/s, rad/s², rad/s³.
@@ -192,8 +193,10 @@ def stop_profile(v: np.ndarray, a: np.ndarray, qd_max: np.ndarray, qdd_max: np.n
     if traj is None:
         raise ValueError("stop_profile: Ruckig could not plan the stop")
     m = max(1, math.ceil(traj.duration / T_R - 1e-12))
+    # each joint exactly zero from the end of its own stop (per joint: its own duration)
+    ends = np.full(n, traj.duration) if synchronized else np.asarray(traj.independent_min_durations, dtype=float)
     rows = np.zeros((m, n))
     for k in range(1, m):           # samples strictly inside the stop; the last row stays exactly zero
         _, vel, _ = traj.at_time(k * T_R)
-        rows[k - 1] = vel
+        rows[k - 1] = np.where(k * T_R < ends, vel, 0.0)
     return rows

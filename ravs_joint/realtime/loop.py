@@ -54,7 +54,8 @@ class RealtimeRecord:
         trip: the watchdog's trip (None: it did not trip).
         stop_reason: why the final stop was sent: ``"watchdog"``, ``"signal"``, ``"duration"``
             (the arm still moving at the end), None when no stop was needed.
-        stop_ticks: ticks of the final stop; t_at_rest: the due time of its last (zero) command.
+        stop_ticks: ticks of the final stop, from tick ``stop_from`` on; t_at_rest: the due time of
+            its last (zero) command.
     """
 
     loop: LoopRecord
@@ -63,6 +64,7 @@ class RealtimeRecord:
     trip: Trip | None = None
     stop_reason: str | None = None
     stop_ticks: int = 0
+    stop_from: int | None = None
     t_at_rest: float | None = None
     frames: dict[str, Any] = field(default_factory=dict)
 
@@ -163,7 +165,7 @@ def run_realtime(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watc
             prev2, prev = prev, qd
             k += 1
             if rows is not None and row >= len(rows):
-                rec.t_at_rest, rec.stop_ticks = due, len(rows)
+                rec.t_at_rest, rec.stop_ticks, rec.stop_from = due, len(rows), k - len(rows)
                 break
     except BaseException as exc:
         aborted = exc
