@@ -23,10 +23,12 @@ every way out.
 
 from __future__ import annotations
 
+import gc
 import sys
 from collections import deque
+from contextlib import contextmanager
 from dataclasses import dataclass, field
-from typing import Any, Callable
+from typing import Any, Callable, Iterator
 
 import numpy as np
 
@@ -89,6 +91,26 @@ def timing_stats(due: np.ndarray, woke: np.ndarray, sent: np.ndarray, T_R: float
             "longest_missed_run": int(longest)}
 
 
+@contextmanager
+def quiet_interpreter() -> Iterator[None]:
+    """The interpreter set for a real-time loop for the block: a thread switch every
+    :data:`SWITCH_INTERVAL` at most, and no cyclic garbage collection (a full one over the objects of
+    torch, pinocchio and the rest takes tens of ms, in whichever thread happens to allocate;
+    reference counting still frees nearly everything, the few cycles wait for the block's end)."""
+    switch, collecting = sys.getswitchinterval(), gc.isenabled()
+    gc.collect()
+    gc.freeze()
+    gc.disable()
+    sys.setswitchinterval(min(switch, SWITCH_INTERVAL))
+    try:
+        yield
+    finally:
+        sys.setswitchinterval(switch)
+        gc.unfreeze()
+        if collecting:
+            gc.enable()
+
+
 def run_realtime(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watchdog, limits: JointLimits,
                  duration: float, latency: float, clock: Clock, *, synchronized_stop: bool = False,
                  on_tick: Callable[[RobotState, np.ndarray], None] | None = None,
@@ -106,6 +128,15 @@ def run_realtime(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watc
         on_abort: called with the record of the ticks done and the exception when one leaves the
             loop (after the driver is stopped, before the exception goes on).
     """
+    with quiet_interpreter():
+        return _run(core, driver, feed, watchdog, limits, duration, latency, clock, synchronized_stop, on_tick, stop,
+                    lead, on_abort)
+
+
+def _run(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watchdog, limits: JointLimits, duration: float,
+         latency: float, clock: Clock, synchronized_stop: bool, on_tick: Callable[[RobotState, np.ndarray], None] | None,
+         stop: Callable[[], bool] | None, lead: float,
+         on_abort: Callable[[RealtimeRecord, BaseException], None] | None) -> RealtimeRecord:
     T = float(driver.T_R)
     n_ticks = int(round(duration / T)) + 1
     clock.restart(lead)
@@ -118,8 +149,6 @@ def run_realtime(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watc
     rows, row, reason = None, 0, None
     lateness = -T
     rec = RealtimeRecord(LoopRecord(np.zeros(0), np.zeros((0, nv))), np.zeros(0), np.zeros(0))
-    switch = sys.getswitchinterval()
-    sys.setswitchinterval(min(switch, SWITCH_INTERVAL))
     aborted: BaseException | None = None
     feed.start()
     try:
@@ -173,7 +202,6 @@ def run_realtime(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watc
     finally:
         driver.stop()
         feed.close()
-        sys.setswitchinterval(switch)
         rec.loop = LoopRecord(np.asarray(due_l), np.asarray(cmd_l).reshape(-1, nv), np.asarray(feed.stats.seconds))
         rec.woke, rec.sent = np.asarray(woke_l), np.asarray(sent_l)
         rec.trip, rec.stop_reason = watchdog.trip, reason
