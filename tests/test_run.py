@@ -46,14 +46,15 @@ def test_dry_run_writes_servos_files_and_converges_like_servo(servo_and_run):
     root = servo_and_run
     servo, run = (json.loads((root / d / "run.json").read_text()) for d in ("servo", "run"))
     assert set(servo) <= set(run), set(servo) - set(run)
-    assert run["ended"] == "completed" and run["watchdog"] is None
+    assert run["ended"] == "completed" and run["watchdog_trip"] is None
     assert servo["converged"] and run["converged"]
     for k in ("dx_mm", "dy_mm"):
         assert abs(run["final_error"][k] - servo["final_error"][k]) < 0.3
     assert abs(run["final_error"]["dphi_deg"] - servo["final_error"]["dphi_deg"]) < 0.2
     lim = 1.0 + RATIO_TOLERANCE
     assert all(run["limit_ratios"][k] <= lim for k in ("velocity", "acceleration", "jerk")) and run["position_limit_ok"]
-    rt = run["realtime"]
+    assert run["realtime"]["driver"] == "sim" and run["watchdog"]["frame_timeout"] == 2    # the configuration
+    rt = run["realtime_loop"]
     assert rt["driver"] == "sim" and rt["camera_source"] == "render"
     assert set(rt["timing"]["period_error_ms"]) == {"p50", "p99", "max"} and rt["timing"]["missed_deadlines"] >= 0
     # the duration's ticks, and the stop if the arm was still commanded to move at the end (here the
@@ -105,7 +106,7 @@ def test_replay_that_ends_stops_the_arm(recording):
                              detector="classical", duration=4.0)
     summary, res, rec = run_command(cfg, None, clock=ManualClock(), feed_type=InlineFeed)
     assert summary["ended"] == "watchdog" and rec.trip.halt is Halt.FRAMES_STOPPED
-    assert summary["watchdog"]["status"] == "FRAMES_STOPPED" and summary["watchdog"]["code"] == 12
+    assert summary["watchdog_trip"]["status"] == "FRAMES_STOPPED" and summary["watchdog_trip"]["code"] == 12
     assert rec.frames["stream_ended"] and np.all(res.qd_cmd[-1] == 0.0)
 
 

@@ -81,12 +81,12 @@ def cmd_run(a: argparse.Namespace) -> int:
     if summary["ended"] == "interrupted":
         return _interrupted(summary, cfg["sim"]["duration"], out, False)
     if not a.quiet:
-        fe, lr, rt = summary["final_error"], summary["limit_ratios"], summary["realtime"]
+        fe, lr, rt = summary["final_error"], summary["limit_ratios"], summary["realtime_loop"]
         tm = rt["timing"]
         print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, driver {rt['driver']}, "
               f"camera {rt['camera_source']}, planner {cfg['planner']['name']}, detector {cfg['detector']['kind']}")
-        if summary["watchdog"] is not None:
-            w = summary["watchdog"]
+        if summary["watchdog_trip"] is not None:
+            w = summary["watchdog_trip"]
             print(f"  watchdog {w['status']} at {w['t_trigger']:.3f} s: {w['detail']}; at rest at {w['t_at_rest']:.3f} s")
         print(f"  ended {summary['ended']} at {_fmt(summary['t_reached'])} s  converged {summary['converged']}  "
               f"final dx {fe['dx_mm']:.4f} mm  dy {fe['dy_mm']:.4f} mm  dphi {fe['dphi_deg']:.4f} deg")

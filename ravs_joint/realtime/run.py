@@ -7,9 +7,9 @@ by :func:`ravs_joint.sim.build.build`, the driver and the source by their factor
 (:mod:`.registry`), and the loop is :func:`.loop.run_realtime`. The files are ``servo``'s,
 written by the same writer (:func:`ravs_joint.sim.outputs.write_outputs`) from the same records:
 run.json with every ``servo`` key, its ``ended`` one of ``completed``, ``interrupted``,
-``watchdog`` (then ``watchdog`` says why: status, code, detail, when) or ``error``, and beside them
-``realtime``: the driver, the source, the loop's measured timing (:func:`.loop.timing_stats`) and
-the frames; trajectory.npz one row per tick, the final stop included.
+``watchdog`` (then ``watchdog_trip`` says why: status, code, detail, when) or ``error``, and beside
+them ``realtime_loop``: the driver, the source, the loop's measured timing
+(:func:`.loop.timing_stats`), the final stop, the frames and the scheduling; trajectory.npz one row per tick, the final stop included.
 
 The ground truth (``err`` and the judgement of run.json) is the simulated world's: the scene placed
 from the robot's home, seen from the simulated robot (``--driver sim``). With a replayed
@@ -134,19 +134,21 @@ def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: Watchd
     else:
         ending = Ending.of(res, spec.sim.duration, signal=None if stop is None else stop.name).as_dict()
     summary = {**ending, **summarize(built, res), **realtime_summary(built, rec, res)}
-    summary["realtime"]["scheduling"] = scheduling
+    summary["realtime_loop"]["scheduling"] = scheduling
     if out is not None:
         write_outputs(out, built, res, summary)
     return summary, res, rec
 
 
 def realtime_summary(built: Built, rec: RealtimeRecord, res: LoopResult) -> dict[str, Any]:
-    """run.json's ``watchdog`` (its trip, None when it did not trip) and ``realtime`` (the
-    driver, the source, the timing, the final stop, the frames)."""
+    """run.json's ``watchdog_trip`` (None when it did not trip) and ``realtime_loop`` (the driver,
+    the source, the timing, the final stop, the frames; beside the configuration's sections
+    ``realtime`` and ``watchdog``, which ``--set`` addresses)."""
     rt = built.spec.config["realtime"]
     trip = None if rec.trip is None else {**rec.trip.as_dict(), "t_at_rest": rec.t_at_rest}
-    return {"watchdog": trip,
-            "realtime": {"driver": rt["driver"], "camera_source": rt["camera_source"],
-                         "timing": timing_stats(rec.loop.t, rec.woke, rec.sent, built.spec.sim.T_R),
-                         "final_stop": {"reason": rec.stop_reason, "ticks": rec.stop_ticks, "t_at_rest": rec.t_at_rest},
-                         "frames": rec.frames}}
+    return {"watchdog_trip": trip,
+            "realtime_loop": {"driver": rt["driver"], "camera_source": rt["camera_source"],
+                              "timing": timing_stats(rec.loop.t, rec.woke, rec.sent, built.spec.sim.T_R),
+                              "final_stop": {"reason": rec.stop_reason, "ticks": rec.stop_ticks,
+                                             "t_at_rest": rec.t_at_rest},
+                              "frames": rec.frames}}
