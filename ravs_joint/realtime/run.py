@@ -23,7 +23,10 @@ from contextlib import nullcontext
 from pathlib import Path
 from typing import Any, Mapping, Sequence
 
+import numpy as np
+
 from ..config import apply_overrides, check_keys, integer
+from ..core.protocols import Frame
 from ..core.watchdog import Watchdog, WatchdogParams
 from ..errors import ConfigError, RavsError
 from ..interrupt import stop_on_signals
@@ -101,10 +104,26 @@ def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotMod
     if abs(driver.T_R - built.spec.sim.T_R) > 1e-12:
         raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R {built.spec.sim.T_R:g} s "
                           "(give --set sim.T_R=...)")
+    warm_up(built)
     with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
         with stop_on_signals() if interruptible else nullcontext(None) as stop:
             return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
                                   None if out is None else Path(out), stop)
+
+
+def warm_up(built: Built, times: int = 3) -> None:
+    """Run an image detector on the scene's view from home a few times before the clock starts, then
+    reset it: its first calls (the network's first passes, the allocations) are the slowest, and
+    on the frame thread they would hold the interpreter lock from the first ticks (a cnn's first
+    detection stalled the control loop by 10-15 ms here, enough for the watchdog)."""
+    det, world = built.detector, built.world
+    if not det.needs_image or world.renderer is None:
+        return
+    image = world.renderer.render(world.camera, built.robot.camera_pose(built.robot.home_q), np.zeros(6),
+                                  rng=np.random.default_rng(0))      # the renderer's own noise draws untouched
+    for _ in range(times):
+        det.detect_frame(Frame(0.0, image))
+    det.reset()
 
 
 def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: WatchdogParams, clock: Clock,
