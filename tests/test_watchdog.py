@@ -140,7 +140,7 @@ class Stalls(RealtimeSimRobot):
             self._done = self.once
 
 
-def run_with(cfg, driver_type=RealtimeSimRobot, source_wrap=lambda s: s, **driver_attrs):
+def run_with(cfg, driver_type=RealtimeSimRobot, source_wrap=lambda s: s, stop_at=None, **driver_attrs):
     built = build(RunSpec.from_config(cfg))
     clock = ManualClock()
     driver = driver_type(built.robot, built.spec.sim.T_R, clock)
@@ -148,8 +148,9 @@ def run_with(cfg, driver_type=RealtimeSimRobot, source_wrap=lambda s: s, **drive
         setattr(driver, k, v)
     source = source_wrap(LiveScene(built.world.camera, built.world.scene, driver, None))
     wd = Watchdog(WatchdogParams(), built.spec.sim.T_R)
+    stop = None if stop_at is None else (lambda: clock.now() >= stop_at)
     rec = run_realtime(built.core, driver, InlineFeed(source, built.detector, clock), wd, built.robot.limits,
-                       built.spec.sim.duration, built.spec.detector.latency, clock)
+                       built.spec.sim.duration, built.spec.detector.latency, clock, stop=stop)
     return built, driver, rec
 
 
@@ -196,3 +197,12 @@ def test_a_run_without_trouble_does_not_trip(built_cfg):
     built, driver, rec = run_with(built_cfg)
     assert rec.trip is None and rec.stop_reason is None
     assert rec.loop.t.shape[0] == round(4.0 / T_R) + 1 and np.all(rec.loop.qd_cmd[-1] == 0.0)
+
+
+def test_a_signal_brings_the_arm_to_rest_the_same_way(built_cfg):
+    built, driver, rec = run_with(built_cfg, stop_at=1.0)
+    assert rec.trip is None and rec.stop_reason == "signal" and driver.stopped
+    k, qd, lim = rec.stop_from, rec.loop.qd_cmd, built.robot.limits
+    assert rec.loop.t[k] == pytest.approx(1.0) and np.any(qd[k - 1] != 0.0) and np.all(qd[-1] == 0.0)
+    r = limit_ratios(qd, built.spec.sim.T_R, lim.velocity, lim.acceleration, lim.jerk)
+    assert r.velocity <= LIM and r.acceleration <= LIM and r.jerk <= LIM, r.as_dict()
