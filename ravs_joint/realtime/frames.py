@@ -5,10 +5,12 @@ due (a source that knows its capture times: the renderer, a replay) or as the so
 out (a live camera, whose ``grab`` blocks), runs the detector on it, and puts the detection into
 a :class:`LatestSlot`; the control thread takes what is there at each tick without blocking.
 
-The detector runs on the frame thread, not the control thread: a detection takes milliseconds
-(the ``cnn`` 10-30 ms, the ``classical`` a few) where the controller period is 2 ms (UR) to 8 ms
+The detector runs on the frame thread, not the control thread: a detection takes 10-50 ms (the
+``cnn`` and the ``classical`` on this machine) where the controller period is 2 ms (UR) to 8 ms
 (Fanuc), so on the control thread one detection would miss several deadlines in a row; on the
-frame thread it delays only the next frame. A frame thread that falls behind takes the newest
+frame thread it delays only the next frame. The price is the interpreter lock: compiled code that
+holds it while it runs (scipy's ``cKDTree`` in the classical detector's shape fit) holds up the
+control thread as long; torch lets go of it. A frame thread that falls behind takes the newest
 frame due and lets the older ones go by (``skip``, counted), as a live camera keeps only its
 latest; the slot likewise keeps only the newest detection (one overwritten before the control
 thread took it is counted: at 500 Hz ticks and 60 Hz frames, that takes a stalled control loop,
