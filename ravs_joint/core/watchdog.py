@@ -117,8 +117,8 @@ class Watchdog:
 
     def check(self, t: float, frame_age: float, state_age: float, lateness: float) -> Trip | None:
         """Tick at ``t`` (s): ``frame_age`` s since the newest frame's capture (or since the start
-        before the first), ``state_age`` s since the driver's state was taken, ``lateness`` s the
-        previous tick's command went out after its deadline (≤ 0: in time). The first trip, from
+        before the first), ``state_age`` s since the driver's state was taken, ``lateness`` s a
+        command went (or must go) out after its deadline, the end of its period (≤ 0: in time). The first trip, from
         this tick or an earlier one; None when all is well."""
         if self.trip is not None:
             return self.trip

@@ -14,7 +14,8 @@ the loop catches up.
 The command of tick ``k`` is due by the end of its period, ``(k + 1) · T_R``; how late it went
 out is its *lateness*, the period error is how far the time between two commands sent is from
 ``T_R``. Before each tick's command the :class:`~ravs_joint.core.watchdog.Watchdog` judges the
-newest frame's age, the state's age and the previous command's lateness. Once it trips (or the run
+newest frame's age, the state's age and the lateness of the previous command (or of this one,
+when the tick woke so late that it is already past its deadline). Once it trips (or the run
 is asked to stop, or its duration ends with the arm still commanded to move), the loop sends the
 jerk-limited stop (:func:`~ravs_joint.core.watchdog.stop_profile`) from the last command and the
 commanded acceleration, one row a tick, and ends when it is at rest; the driver is stopped on
@@ -169,7 +170,8 @@ def _run(core: ServoCore, driver: RobotDriver, feed: Any, watchdog: Watchdog, li
                     pending.append((max(det.t_done, det.t_capture + latency), det))
                 stats = feed.stats
                 newest = stats.newest if stats.newest is not None else 0.0
-                trip = watchdog.check(now, now - newest, now - state.t, lateness)
+                # the previous command's lateness, or this one's if it cannot go out in time any more
+                trip = watchdog.check(now, now - newest, now - state.t, max(lateness, now - (due + T)))
                 if trip is None and stats.error is not None:
                     trip = watchdog.fail(now, f"the frame thread failed: {' '.join(repr(stats.error).split())[:300]}")
                 signalled = stop is not None and stop()
