@@ -19,10 +19,10 @@ from .build import Built
 from .loop import LoopResult
 from .spec import config_digest, json_default
 
-#: The file names a run writes into its folder (``servo --video`` writes ``VIDEO``): an earlier
-#: run's are removed before a run writes there.
-RUN_JSON, TRAJECTORY, VIDEO = "run.json", "trajectory.npz", "video.mp4"
-RUN_FILES = (RUN_JSON, TRAJECTORY, VIDEO)
+#: The file names a run writes into its folder (``servo --video`` writes ``VIDEO``, ``servo --bag``
+#: ``BAG``): an earlier run's are removed before a run writes there.
+RUN_JSON, TRAJECTORY, VIDEO, BAG = "run.json", "trajectory.npz", "video.mp4", "run.mcap"
+RUN_FILES = (RUN_JSON, TRAJECTORY, VIDEO, BAG)
 
 #: The longest error text run.json keeps.
 ERROR_CHARS = 500
