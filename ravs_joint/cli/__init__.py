@@ -22,7 +22,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handlers = {"servo": c.cmd_servo, "check-robot": c.cmd_check_robot, "demo": c.cmd_demo, "dataset": c.cmd_dataset,
                 "train": c.cmd_train, "eval-detector": c.cmd_eval, "detect": c.cmd_detect, "bench": c.cmd_bench,
-                "add-robot": c.cmd_add_robot}
+                "add-robot": c.cmd_add_robot, "export-bag": c.cmd_export_bag}
     try:
         return handlers[args.command](args)
     except RavsError as exc:

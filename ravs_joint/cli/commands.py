@@ -18,27 +18,37 @@ def _fmt(v: Any, spec: str = ".3f") -> str:
     return "-" if v is None else format(v, spec)
 
 
-def _interrupted(summary: dict[str, Any], duration: float, out: Path, video: bool) -> int:
-    """Say that the run of ``duration`` s was interrupted and what it wrote (one line, stderr);
-    the exit status, 128 + the signal's number."""
+def _interrupted(summary: dict[str, Any], duration: float, out: Path, extra: list[str]) -> int:
+    """Say that the run of ``duration`` s was interrupted and what it wrote (one line, stderr;
+    ``extra``: the names of the other files written); the exit status, 128 + the signal's number."""
     import signal
-    files = f"{out / 'run.json'} (ended: interrupted), trajectory.npz" + (" and video.mp4" if video else "")
+    files = f"{out / 'run.json'} (ended: interrupted), " + _and(["trajectory.npz", *extra])
     t = summary["t_reached"]
     sys.stderr.write(f"ravs-joint servo: interrupted by {summary['signal']} at t = {t:.2f} s of "
                      f"{duration:g} s: wrote {files}\n")
     return 128 + int(signal.Signals[summary["signal"]])
 
 
+def _and(names: list[str]) -> str:
+    """``a, b and c``."""
+    return names[0] if len(names) == 1 else ", ".join(names[:-1]) + " and " + names[-1]
+
+
 def cmd_servo(a: argparse.Namespace) -> int:
     from ..robot import RobotModel
-    from ..sim.outputs import VIDEO
+    from ..sim.outputs import BAG, VIDEO
     from ..sim.run import resolve_config, run_servo
 
+    sinks = []
+    if a.bag:
+        from ..bag import BagSink
+        sinks.append(BagSink())          # refused here, before the run, without the extra
     cfg = resolve_config(**run_kwargs(a))
     out = Path(a.out)
     robot = RobotModel.from_config(cfg["robot"])
     try:
-        summary, _ = run_servo(cfg, out, robot=robot, video=out / VIDEO if a.video else None, interruptible=True)
+        summary, _ = run_servo(cfg, out, robot=robot, video=out / VIDEO if a.video else None, interruptible=True,
+                               sinks=sinks)
     except RavsError:
         raise
     except Exception:      # a bug: the traceback follows; say first what was kept of the run
@@ -49,8 +59,9 @@ def cmd_servo(a: argparse.Namespace) -> int:
     warning = robot.limit_warning()
     if warning:   # after the run: a refusal before it stays one line
         sys.stderr.write(f"ravs-joint servo: warning: {warning}\n")
+    extra = [n for n, asked in ((VIDEO, a.video), (BAG, a.bag)) if asked and (out / n).is_file()]
     if summary["ended"] == "interrupted":
-        return _interrupted(summary, cfg["sim"]["duration"], out, a.video and (out / VIDEO).is_file())
+        return _interrupted(summary, cfg["sim"]["duration"], out, extra)
     if not a.quiet:
         fe, lr = summary["final_error"], summary["limit_ratios"]
         print(f"{cfg['robot']['name']} + {cfg['camera']['name']}, {cfg['task']['name']}, planner {cfg['planner']['name']}, "
@@ -65,7 +76,16 @@ def cmd_servo(a: argparse.Namespace) -> int:
               f"(bound {summary['t_bound']:.3f} s, limited by {summary['t_bound_parts']['limiting']})")
         print(f"  limit ratios: velocity {lr['velocity']:.3f}  acceleration {lr['acceleration']:.3f}  jerk {lr['jerk']:.3f}  "
               f"positions {'ok' if summary['position_limit_ok'] else 'OUT OF RANGE'}")
-        print(f"  wrote {Path(a.out) / 'run.json'} and trajectory.npz" + (" and video.mp4" if a.video else ""))
+        print(f"  wrote {Path(a.out) / 'run.json'}, " + _and(["trajectory.npz", *extra]))
+    return EXIT_OK
+
+
+def cmd_export_bag(a: argparse.Namespace) -> int:
+    from ..bag import export_bag
+    path, counts = export_bag(a.run_dir, a.out)
+    if not a.quiet:
+        print(f"wrote {path}: {sum(counts.values())} messages on {len(counts)} topics "
+              f"({counts.get('/camera/image/compressed', 0)} images, {counts.get('/joint_states', 0)} joint states)")
     return EXIT_OK
 
 

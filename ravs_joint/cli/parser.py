@@ -148,10 +148,18 @@ def build_parser() -> argparse.ArgumentParser:
     robot_args(s)
     run_args(s)
     s.add_argument("--out", required=True, help="output folder; a run there before is replaced whole: its run.json, "
-                                                "trajectory.npz and video.mp4 are removed first (other files are left alone)")
+                                                "trajectory.npz, video.mp4 and run.mcap are removed first (other files are left alone)")
     s.add_argument("--video", action="store_true", help="also write OUT/video.mp4: the camera view with the detected OBB, "
                                                         "the target and the OBB's path (rendered even for the oracle)")
+    s.add_argument("--bag", action="store_true", help="also write OUT/run.mcap: the run as a ROS 2 bag (MCAP) for "
+                                                      "Foxglove, RViz 2 and PlotJuggler (needs: pip install ravs-joint[bag])")
     s.add_argument("--quiet", action="store_true", help="print nothing but errors")
+
+    eb = sub.add_parser("export-bag", help="write a finished run's ROS 2 bag (MCAP) from its run.json and trajectory.npz, "
+                                           "the camera images drawn again")
+    eb.add_argument("run_dir", metavar="RUN_DIR", help="the run's folder (servo --out)")
+    eb.add_argument("--out", default=None, metavar="FILE", help="the bag to write (default RUN_DIR/run.mcap)")
+    eb.add_argument("--quiet", action="store_true", help="print nothing but errors")
 
     c = sub.add_parser("check-robot", help="load a robot and report DoF, limits, camera pose at home and problems")
     robot_args(c)
