@@ -2,7 +2,7 @@
 PlotJuggler: ``servo --bag`` and ``export-bag``. Needs the ``bag`` extra (``rosbags``).
 
 Modules: :mod:`.tree` (the tf tree of the robot, its camera and the scene), :mod:`.messages` (the
-ROS messages), :mod:`.images` (the camera images, kept or drawn again), :mod:`.write` (the topics
+ROS messages), :mod:`.description` (the URDF, links drawn), :mod:`.images` (the camera images, kept or drawn again), :mod:`.write` (the topics
 and the file), :mod:`.record` (from a live run or a run's folder).
 """
 

@@ -17,7 +17,8 @@ from ..sim.loop import LoopResult
 from ..sim.outputs import BAG, RUN_JSON, TRAJECTORY
 from ..sim.spec import SECTIONS
 from .images import JpegFrames, replay_images
-from .write import BagRun, require_rosbags, robot_description, write_bag
+from .description import robot_description
+from .write import BagRun, require_rosbags, write_bag
 
 #: trajectory.npz's arrays the bag is made of.
 ARRAYS = ("t", "q", "qd_cmd", "twist_cmd", "err", "det_t", "det_obb")
@@ -29,7 +30,7 @@ def bag_run(built: Built, arrays: Mapping[str, np.ndarray], events: Sequence[dic
     w = built.world
     return BagRun(built.robot, w.camera, w.scene, built.spec.detector.latency,
                   *(np.asarray(arrays[k]) for k in ARRAYS), events=list(events), images=images,
-                  urdf=robot_description(built.robot))
+                  urdf=robot_description(built.robot.urdf_path))
 
 
 class BagSink:

@@ -98,12 +98,6 @@ class BagRun:
     urdf: str | None
 
 
-def robot_description(robot: RobotModel) -> str | None:
-    """The URDF text of ``robot``'s file; None for an MJCF model (no URDF to give)."""
-    text = Path(robot.urdf_path).read_text(encoding="utf-8", errors="replace")
-    return None if text.lstrip().startswith("<mujoco") or "<robot" not in text else text
-
-
 def _messages(run: BagRun, msgs: Messages) -> list[tuple[int, str, memoryview]]:
     """Every message of the bag as ``(bag time ns, topic, CDR bytes)``, in time order (at one time,
     in the order of :data:`TOPICS`)."""
