@@ -11,6 +11,7 @@ from collections import defaultdict
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 pytest.importorskip("rosbags")
@@ -28,6 +29,7 @@ from ravs_joint.sim.run import resolve_config, run_servo  # noqa: E402
 
 from conftest import robot  # noqa: E402
 
+ROOT = Path(__file__).resolve().parents[1]
 SERVO = ["servo", "--robot", "ur5e", "--camera", "d435", "--task", "dsub", "--scene", "normal", "--detector", "oracle",
          "--duration", "2"]
 
@@ -147,8 +149,11 @@ def test_the_bag_reads_back_with_both_libraries(run):
         np.testing.assert_allclose(corners.mean(axis=0), traj["det_obb"][i, :2], atol=1e-3)
         assert poly.header.stamp.sec * 10**9 + poly.header.stamp.nanosec == EPOCH_NS + round(traj["det_t"][i] * 1e9)
         # the URDF parses, and names every joint of the joint states
-        urdf = ET.fromstring(msgs["/robot_description"][0][1].data)
+        text = msgs["/robot_description"][0][1].data
+        urdf = ET.fromstring(text)
         assert urdf.tag == "robot" and set(traj["joint_names"]) <= {j.get("name") for j in urdf.iter("joint")}
+        assert {link.get("name") for link in urdf.iter("link") if link.find("visual") is not None} >= set(links)
+        assert pin.buildModelFromXML(text).nq == pin.buildModelFromUrdf(str(ur5e.urdf_path)).nq
         assert {s.message.split(" ")[0] for _, s in msgs["/servo/status"]} == {e["status"] for e in doc["events"]}
     assert sorted(p.name for p in run.iterdir()) == ["run.json", "run.mcap", "trajectory.npz"], "no temporary file left"
 
@@ -216,3 +221,24 @@ def test_a_run_ended_by_an_exception_still_writes_its_bag(tmp_path):
     assert sink.counts["/joint_states"] == len(traj["t"]) < 1001
     assert sink.counts["/camera/image/compressed"] == int(np.floor(traj["t"][-1] * 60 + 1e-9)) + 1
     assert sorted(p.name for p in out.iterdir()) == ["run.json", "run.mcap", "trajectory.npz"]
+
+
+def test_the_foxglove_layout_reads_topics_the_bag_has():
+    layout = json.loads((ROOT / "tools" / "foxglove" / "ravs_joint_layout.json").read_text())
+    panels = layout["configById"]
+    used = set()
+    for cfg in panels.values():
+        image = cfg.get("imageMode", {})
+        used |= {image[k] for k in ("imageTopic", "calibrationTopic") if k in image} | set(image.get("annotations", {}))
+        used |= {layer["topic"] for layer in cfg.get("layers", {}).values() if layer.get("sourceType") == "topic"}
+        used |= {path["value"].split(".")[0] for path in cfg.get("paths", [])}
+        used |= {cfg["topicPath"]} if "topicPath" in cfg else set()
+    assert used and used <= set(TOPICS), used - set(TOPICS)
+    assert {"/camera/image/compressed", "/detection/marker", "/robot_description", "/servo/error_mm",
+            "/joint_states"} <= used
+    names = set()
+
+    def leaves(node):
+        return {node} if isinstance(node, str) else leaves(node["first"]) | leaves(node["second"])
+    names = leaves(layout["layout"])
+    assert names == set(panels)

@@ -9,6 +9,7 @@ those the detector saw, bit for bit before the JPEG encoding.
 
 from __future__ import annotations
 
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Iterator
 
 import cv2
@@ -39,15 +40,27 @@ def jpeg(image: np.ndarray, quality: int = JPEG_QUALITY) -> bytes:
 
 
 class JpegFrames:
-    """The loop's frame observer that keeps every image as ``(t_capture, jpeg)`` in :attr:`images`."""
+    """The loop's frame observer that keeps every image as JPEG, ``(t_capture, jpeg)`` in
+    :meth:`images`.
+
+    The images are encoded on one worker thread (OpenCV releases the GIL while it encodes), beside
+    the loop: the loop hands over the frame's array, which nothing changes after its detection.
+    """
 
     def __init__(self, quality: int = JPEG_QUALITY) -> None:
         self.quality = quality
-        self.images: list[tuple[float, bytes]] = []
+        self._pool = ThreadPoolExecutor(max_workers=1, thread_name_prefix="jpeg")
+        self._pending: list[tuple[float, Future]] = []
 
     def on_frame(self, frame: Frame, obb: OBB | None) -> None:
         if frame.image is not None:
-            self.images.append((float(frame.t_capture), jpeg(frame.image, self.quality)))
+            self._pending.append((float(frame.t_capture), self._pool.submit(jpeg, frame.image, self.quality)))
+
+    def images(self) -> list[tuple[float, bytes]]:
+        """Every image so far, encoded (waits for the worker; the worker then ends)."""
+        out = [(t, f.result()) for t, f in self._pending]
+        self._pool.shutdown(wait=True)
+        return out
 
 
 def replay_images(built: Built, t: np.ndarray, q: np.ndarray, qd_cmd: np.ndarray,

@@ -80,6 +80,13 @@ class Messages:
         TS = self.T["geometry_msgs/msg/TransformStamped"]
         return self.T["tf2_msgs/msg/TFMessage"]([TS(self.header(ns, p), c, self._transform(M)) for p, c, M in edges])
 
+    def tf_rows(self, ns: int, names: Sequence[tuple[str, str]], rows: np.ndarray) -> Any:
+        """tf2_msgs/TFMessage of ``(parent, child)`` with poses ``rows`` (E, 7): ``x, y, z, qx, qy, qz, qw``."""
+        TS, Tr = self.T["geometry_msgs/msg/TransformStamped"], self.T["geometry_msgs/msg/Transform"]
+        V, Q = self._Vec, self._Quat
+        return self.T["tf2_msgs/msg/TFMessage"]([TS(self.header(ns, p), c, Tr(V(x, y, z), Q(qx, qy, qz, qw)))
+                                                 for (p, c), (x, y, z, qx, qy, qz, qw) in zip(names, rows.tolist())])
+
     def twist(self, ns: int, frame_id: str, twist: np.ndarray) -> Any:
         """geometry_msgs/TwistStamped of ``[v; ω]`` (6,) in ``frame_id``."""
         v = [float(x) for x in twist]

@@ -48,7 +48,7 @@ class BagSink:
     def write(self, out: Path, built: Built, res: LoopResult) -> None:
         arrays = {"t": res.t, "q": res.q, "qd_cmd": res.qd_cmd, "twist_cmd": res.twist_cmd, "err": res.err,
                   "det_t": res.det_t, "det_obb": res.det_obb}
-        self.counts = write_bag(Path(out) / BAG, bag_run(built, arrays, res.events.events, self._frames.images))
+        self.counts = write_bag(Path(out) / BAG, bag_run(built, arrays, res.events.events, self._frames.images()))
 
 
 def export_bag(run_dir: str | Path, out: str | Path | None = None) -> tuple[Path, dict[str, int]]:

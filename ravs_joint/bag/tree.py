@@ -100,6 +100,23 @@ class RobotTree:
         oMf = self.data.oMf
         return [oMf[e.child_id] if e.parent_id is None else oMf[e.parent_id].actInv(oMf[e.child_id]) for e in edges]
 
+    def poses(self, qs: np.ndarray, edges: tuple[Edge, ...]) -> np.ndarray:
+        """The transforms of ``edges`` at each configuration of ``qs`` (K, nq) as ``(K, E, 7)``
+        rows ``x, y, z, qx, qy, qz, qw`` (m; unit quaternion, ROS's order, w ≥ 0)."""
+        K, E = qs.shape[0], len(edges)
+        R, p = np.zeros((K, E, 3, 3)), np.zeros((K, E, 3))
+        for k in range(K):
+            for j, M in enumerate(self.transforms(qs[k], edges)):
+                R[k, j], p[k, j] = M.rotation, M.translation
+        return np.concatenate([p, quaternions(R)], axis=-1)
+
+
+def quaternions(R: np.ndarray) -> np.ndarray:
+    """Unit quaternions ``(..., 4)`` ``qx, qy, qz, qw`` (w ≥ 0) of the rotation matrices ``R`` (..., 3, 3)."""
+    from scipy.spatial.transform import Rotation
+    q = Rotation.from_matrix(R.reshape(-1, 3, 3)).as_quat().reshape(*R.shape[:-2], 4)
+    return np.where(q[..., 3:] < 0, -q, q)
+
 
 def scene_frames(scene: Scene) -> list[tuple[str, str, pin.SE3]]:
     """``(parent, child, pose)`` of the table and the object (in the base frame and the table's)."""

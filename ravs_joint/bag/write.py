@@ -118,10 +118,11 @@ def _messages(run: BagRun, msgs: Messages) -> list[tuple[int, str, memoryview]]:
     add(t0, "/tf_static", msgs.tf(t0, fixed + scene_frames(run.scene)))
     names = list(robot.limits.names)
     moving = (*tree.moving, tree.camera)
+    pairs = [(e.parent, e.child) for e in moving]
+    poses = tree.poses(np.array([robot.q_from_angles(a) for a in run.q]).reshape(-1, robot.nq), moving)
     for k in range(run.t.shape[0]):
         ns = stamp_ns(float(run.t[k]))
-        q = robot.q_from_angles(run.q[k])
-        add(ns, "/tf", msgs.tf(ns, [(e.parent, e.child, M) for e, M in zip(moving, tree.transforms(q, moving))]))
+        add(ns, "/tf", msgs.tf_rows(ns, pairs, poses[k]))
         add(ns, "/joint_states", msgs.joint_state(ns, names, run.q[k], run.qd_cmd[k]))
         add(ns, "/joint_command", msgs.float_array(run.qd_cmd[k], "velocity:" + ",".join(names)))
         add(ns, "/servo/twist", msgs.twist(ns, CAMERA, run.twist_cmd[k]))
