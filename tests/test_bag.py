@@ -242,3 +242,22 @@ def test_the_foxglove_layout_reads_topics_the_bag_has():
         return {node} if isinstance(node, str) else leaves(node["first"]) | leaves(node["second"])
     names = leaves(layout["layout"])
     assert names == set(panels)
+
+
+@pytest.mark.parametrize("name", ["panda", "kinova"])
+def test_the_tree_of_arms_with_locked_and_continuous_joints(name):
+    """Panda's fingers are locked (Pinocchio's reduced model leaves their frames their own parent):
+    the tree follows the URDF; the chain of transforms to the camera is the model's camera pose."""
+    arm = robot(name)
+    tree = RobotTree(arm)
+    q = arm.q_from_angles(arm.home_angles + 0.1)
+    edges = (*tree.fixed, *tree.moving, tree.camera)
+    by_child = {e.child: (e, M) for e, M in zip(edges, tree.transforms(q, edges))}
+    assert len(by_child) == len(edges) and {e.child for e in tree.moving} and tree.camera.parent != WORLD
+    pose, frame = pin.SE3.Identity(), CAMERA
+    while frame != WORLD:
+        e, M = by_child[frame]
+        pose, frame = M * pose, e.parent
+    truth = arm.camera_pose(q)
+    np.testing.assert_allclose(pose.translation, truth.translation, atol=1e-12)
+    np.testing.assert_allclose(pose.rotation, truth.rotation, atol=1e-12)

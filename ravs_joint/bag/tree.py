@@ -1,17 +1,20 @@
 """The frames of a run as a tf tree: the robot's links by forward kinematics, the camera's optical
 frame, the table and the object.
 
-The tree is the URDF's: every link (a Pinocchio ``BODY`` frame) hangs from the link its joint
-chain comes from, the root links from :data:`WORLD` (Pinocchio's ``universe``, the robot's base
-frame, in which the scene is placed). A link whose transform to its parent depends on no joint
-(a fixed joint, a locked one) is static; the others move. The camera frame hangs from the
+The tree is the URDF's: every link hangs from its joint's parent link, the root link from
+:data:`WORLD` (Pinocchio's ``universe``, the robot's base frame, in which the scene is placed);
+the transforms are those of the links' Pinocchio ``BODY`` frames. A link whose joint is fixed or
+locked (not in the model) is static; the others move. A model without a URDF (MJCF) hangs every
+link from :data:`WORLD`, static when it moves with no joint. The camera frame hangs from the
 end-effector frame's link as :data:`CAMERA` (the OpenCV optical frame: x right, y down, z along
 the optical axis).
 """
 
 from __future__ import annotations
 
+import xml.etree.ElementTree as ET
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 import pinocchio as pin
@@ -50,43 +53,29 @@ class RobotTree:
 
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
-        self.model = robot.model
-        self.data = self.model.createData()
-        frames = self.model.frames
+        self.model = m = robot.model
+        self.data = m.createData()
+        ids = {f.name: i for i, f in enumerate(m.frames) if f.type == pin.FrameType.BODY}
         moving, fixed = [], []
-        for fid, f in enumerate(frames):
-            if f.type != pin.FrameType.BODY:
+        for child, (parent, joint) in _urdf_parents(robot.urdf_path, set(ids)).items():
+            if child == WORLD:
                 continue
-            pid, joint_between = self._parent_link(fid)
-            parent = WORLD if pid is None else frames[pid].name
-            edge = Edge(parent, f.name, pid, fid)
-            (moving if joint_between else fixed).append(edge)
+            pid = None if parent is None else ids[parent]
+            edge = Edge(WORLD if parent is None else parent, child, pid, ids[child])
+            (moving if joint is not None and m.existJointName(joint) else fixed).append(edge)
         self.moving, self.fixed = tuple(moving), tuple(fixed)
-        cam = robot.camera_frame_id
-        link = self._link_of(cam)
-        self.camera = Edge(frames[link].name, CAMERA, link, cam)
+        link = self._link_of(robot.camera_frame_id)
+        self.camera = Edge(WORLD if link is None else m.frames[link].name, CAMERA, link, robot.camera_frame_id)
 
-    def _parent_link(self, fid: int) -> tuple[int | None, bool]:
-        """The nearest ``BODY`` frame above frame ``fid`` (None: the root) and whether a moving
-        joint lies between them."""
-        frames = self.model.frames
-        joint_between = False
-        p = frames[fid].parentFrame
-        while True:
-            f = frames[p]
-            if f.type == pin.FrameType.JOINT:
-                joint_between = True
-            if f.type == pin.FrameType.BODY:
-                return p, joint_between
-            if p == 0:                               # universe
-                return None, joint_between
-            p = f.parentFrame
-
-    def _link_of(self, fid: int) -> int:
-        """The link (``BODY`` frame) an operational frame hangs from."""
-        frames = self.model.frames
+    def _link_of(self, fid: int) -> int | None:
+        """The link (``BODY`` frame) an operational frame hangs from; None if the walk up the
+        frames does not reach one (then the frame hangs from the root)."""
+        frames, seen = self.model.frames, {fid}
         p = frames[fid].parentFrame
         while frames[p].type != pin.FrameType.BODY:
+            if p in seen:          # Pinocchio's reduced models leave some frames their own parent
+                return None
+            seen.add(p)
             p = frames[p].parentFrame
         return p
 
@@ -125,3 +114,25 @@ def scene_frames(scene: Scene) -> list[tuple[str, str, pin.SE3]]:
     rz = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
     obj = table.actInv(pin.SE3(np.asarray(scene.axes, float) @ rz, np.asarray(scene.center, float)))
     return [(WORLD, TABLE, table), (TABLE, OBJECT, obj)]
+
+
+def _urdf_parents(path: str | Path, links: set[str]) -> dict[str, tuple[str | None, str | None]]:
+    """link -> (parent link, joint name) of the URDF at ``path`` for the ``links`` the model has
+    (a root: ``(None, None)``); an MJCF model (no URDF): every link from the root, with the name
+    of a joint when it moves (``(None, "?")``) or none."""
+    try:
+        root = ET.parse(str(path)).getroot()
+    except (ET.ParseError, OSError):
+        root = None
+    if root is None or root.tag != "robot":
+        return {name: (None, None) for name in links}
+    parents = {j.find("child").get("link"): (j.find("parent").get("link"), j.get("name"))
+               for j in root.findall("joint") if j.find("child") is not None and j.find("parent") is not None}
+    out: dict[str, tuple[str | None, str | None]] = {}
+    for link in root.findall("link"):
+        name = link.get("name")
+        if name not in links:
+            continue
+        parent, joint = parents.get(name, (None, None))
+        out[name] = (parent, joint) if parent in links else (None, None)
+    return out
