@@ -36,7 +36,9 @@ class RunSink(Protocol):
     :meth:`on_frame` sees every camera frame as the loop's frame observer (``needs_images``: the
     run renders images even for a detector that needs none); :meth:`write` is called once the
     run's own files are written, however it ended (with the ticks done), but not when the run is
-    refused (a :class:`~ravs_joint.errors.RavsError`).
+    refused (a :class:`~ravs_joint.errors.RavsError`). After a run that ended or was stopped by a
+    signal, it is called outside the run's signal handlers, so a signal then stops the writing
+    (a SIGINT raises KeyboardInterrupt in it) rather than being swallowed.
     """
 
     needs_images: bool
@@ -80,13 +82,17 @@ def run_servo(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotModel
     built = build_run(cfg, robot, render=video is not None or any(s.needs_images for s in sinks))
     with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):   # refused before the run if unwritable
         with stop_on_signals() if interruptible else nullcontext(None) as stop:
-            return _simulate_and_write(built, None if out is None else Path(out), video, stop, tuple(sinks))
+            summary, res = _simulate_and_write(built, None if out is None else Path(out), video, stop, tuple(sinks))
+        for sink in sinks:     # after the signal handlers: a signal now stops the sink's writing, not the run
+            sink.write(Path(out), built, res)
+        return summary, res
 
 
 def _simulate_and_write(built: Built, out: Path | None, video: Path | None,
                         stop: SignalStop | None, sinks: tuple[RunSink, ...] = ()) -> tuple[dict[str, Any], LoopResult]:
     """Simulate the built run (and its video) until its end or ``stop``, summarize it and write its
-    files to ``out``; on an exception, write what exists and let the exception go on."""
+    files to ``out``; on an exception, write what exists (the sinks' files too) and let the
+    exception go on. Once the run ended, the sinks' files are the caller's to write."""
     writer = None
     if video is not None:
         spec = built.spec
@@ -114,8 +120,6 @@ def _simulate_and_write(built: Built, out: Path | None, video: Path | None,
     summary = {**Ending.of(res, duration, signal=None if stop is None else stop.name).as_dict(), **summarize(built, res)}
     if out is not None:
         write_outputs(out, built, res, summary)
-        for sink in sinks:
-            sink.write(out, built, res)
     return summary, res
 
 
