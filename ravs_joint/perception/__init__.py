@@ -11,7 +11,9 @@ effective settings as plain values, for run.json):
 - ``classical``: OpenCV segmentation and a sub-pixel box (:mod:`.classical`), with the task's
   outline fitted under perspective where a shape model ships for it (:mod:`.shape`);
 - ``cnn``: the two-stage network (:mod:`.cnn`), with the weights shipped for a task
-  (``weights/TASK.pt``) or a file from ``ravs-joint train``.
+  (``weights/TASK.pt``) or a file from ``ravs-joint train``;
+- ``yolo``: an Ultralytics YOLO-OBB model file, ``.pt`` or its ``.onnx`` export (:mod:`.yolo`,
+  ``pip install ravs-joint[yolo]``).
 """
 
 from __future__ import annotations
@@ -27,7 +29,7 @@ from .obb import OBB
 from .oracle import OracleDetector, OracleParams
 from .shape import ShapeModel
 
-DETECTORS = ("oracle", "classical", "cnn")
+DETECTORS = ("oracle", "classical", "cnn", "yolo")
 WEIGHTS_DIR = Path(__file__).parent / "weights"
 SHAPES_DIR = Path(__file__).parent / "shapes"
 
@@ -77,20 +79,22 @@ def _cnn_weights(task: str | TaskSpec | None) -> Path:
 
 def load_detector(kind: str, task: str | TaskSpec | None = None, weights: str | Path | None = None, seed: int = 0,
                   **params: Any):
-    """Build a detector by ``kind`` (``oracle``, ``classical`` or ``cnn``).
+    """Build a detector by ``kind`` (``oracle``, ``classical``, ``cnn`` or ``yolo``).
 
     Args:
         task: a :class:`TaskSpec`, or a task name or YAML file (read once into one): its
             ``aspect`` is the classical detector's (unless ``aspect`` is given), its ``name``
             finds the classical detector's shipped shape model and the cnn's shipped weights.
-        weights: a weights file for ``cnn`` (overrides the task's shipped weights).
+        weights: a weights file for ``cnn`` (overrides the task's shipped weights); the model
+            file for ``yolo`` (an Ultralytics OBB ``.pt`` or ``.onnx``, required).
         seed: the oracle's noise seed.
         params: the detector's own settings (``OracleParams``, ``ClassicalParams``, ``CnnParams``
-            fields, ``threads`` for the cnn, ``shape`` for the classical: a shape file, False
+            ``YoloParams`` fields, ``threads`` for the cnn and yolo, ``shape`` for the classical: a shape file, False
             for none, default the one shipped for the task).
 
     Raises:
-        ConfigError: unknown kind or task, bad settings, no weights for the task, unreadable weights.
+        ConfigError: unknown kind or task, bad settings, no weights for the task, unreadable weights,
+            a missing optional package (yolo).
     """
     if kind == "oracle":
         return OracleDetector(OracleParams.from_config(params), seed=seed)
@@ -105,6 +109,13 @@ def load_detector(kind: str, task: str | TaskSpec | None = None, weights: str | 
         from .cnn import CnnDetector  # torch is imported only when a network is used
         cfg, threads = _cnn_threads(params)
         return CnnDetector(_cnn_weights(task) if weights is None else weights, threads=threads, overrides=cfg)
+    if kind == "yolo":
+        from .yolo import YoloDetector, YoloParams
+        cfg, threads = _cnn_threads(params, "detector.yolo")
+        if weights is None:
+            raise ConfigError("--detector yolo: give the model file with --set detector.weights=M.pt (or M.onnx), "
+                              "an Ultralytics OBB model")
+        return YoloDetector(weights, YoloParams.from_config(cfg), threads=threads)
     raise ConfigError(f"--detector: unknown detector '{kind}' (known: {', '.join(DETECTORS)})")
 
 

@@ -51,9 +51,9 @@ scene:
   exposure: 0.004       # s, exposure for motion blur when the camera config gives none
 
 detector:
-  kind: oracle          # oracle | classical | cnn (set by --detector)
+  kind: oracle          # oracle | classical | cnn | yolo (set by --detector)
   latency: 0.008        # s, capture to detection landing, fixed per run (run.json also gives the measured time)
-  weights: null         # cnn weights file; null = the weights shipped for the task
+  weights: null         # cnn weights file (null = the weights shipped for the task); yolo: its model file, .pt or .onnx (required)
   classical:            # also any ClassicalParams field: aspect (the task's by default), aspect_tol, min_contrast, min_area, max_area, gate, shadow_dev, band
     shape: null         # outline for the perspective fit: a .npz file, false for none, null = the one shipped for the task
     fit_iters: 4        # Gauss-Newton steps of the perspective fit
@@ -66,6 +66,13 @@ detector:
     track_tolerance: 0.05  # px: the same for a tracked frame (at rest one pass; not with tta)
     tta: null           # also read the crop turned by pi in the last pass; null = as the weights recommend (horse: true)
     coarse: auto        # precision of the locator and all refiner passes but the last: auto (bfloat16 if the CPU has it natively), bfloat16, float32
+  yolo:                 # an Ultralytics OBB model (pip install ravs-joint[yolo]); class 0 is the target
+    threads: 1          # torch (.pt) or onnxruntime (.onnx) threads of the detector
+    conf: 0.25          # lowest class-0 score of a candidate
+    iou: 0.7            # probabilistic IoU above which the rotated NMS drops the lower-scored box
+    imgsz: null         # px, square network input; null = the model's own (ONNX input, training size, else 640)
+    track: true         # choose among the candidates by consistency with the previous detection
+    gate: 1.0           # scale of that consistency weight, in previous long sides
   oracle:
     noise_px: 0.3       # px, centre noise sigma per axis
     noise_angle: 0.0034906585   # rad (0.2 deg), angle noise sigma

@@ -1,0 +1,253 @@
+"""An Ultralytics YOLO-OBB model (YOLOv8/11-OBB) as a detector (``pip install ravs-joint[yolo]``).
+
+Two ways to run a model file:
+
+- ``.pt`` (an Ultralytics checkpoint, e.g. ``best.pt``): Ultralytics' own predictor (its
+  letterbox, rotated NMS and box scaling);
+- ``.onnx`` (its export, ``yolo export format=onnx``): onnxruntime alone, no Ultralytics: the
+  letterbox, the decoding of the output ``(1, 4 + nc + 1, N)`` (``cx, cy, w, h`` in input px, the
+  class scores, the angle in rad) and the rotated NMS (probabilistic IoU, the fast NMS
+  Ultralytics uses) are done here in numpy, the same steps as Ultralytics', so both files of one
+  model give the same boxes.
+
+Class 0 is the target. The candidates of class 0 are chosen as the cnn chooses its own: the best
+score, or, with a previous detection (``track``), the best score times a Gaussian consistency
+weight on the distance to the previous centre, its scale ``gate`` times the previous long side.
+
+Angle convention: the long axis (``w ≥ h``), from +u toward +v, wrapped to [−π/2, π/2)
+(:meth:`.obb.OBB.make` normalizes Ultralytics' ``xywhr``).
+"""
+
+from __future__ import annotations
+
+import zipfile
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+
+from ..config import Params, at_least, boolean, optional, param, positive, refuse_folder
+from ..errors import ConfigError
+from . import yolo_deps
+from .image import ImageDetector
+from .obb import OBB
+
+PAD = 114          # grey level of the letterbox border (Ultralytics')
+MAX_WH = 7680.0    # px: the class offset that keeps NMS per class (Ultralytics')
+MAX_NMS = 30000    # candidates into NMS at most (Ultralytics')
+
+
+def _fraction(value: Any, where: str) -> float:
+    v = positive(value, where)
+    if v >= 1.0:
+        raise ConfigError(f"{where}: expected a value in (0, 1), got {value!r}")
+    return v
+
+
+@dataclass(frozen=True)
+class YoloParams(Params):
+    """Attributes: ``conf`` the lowest class-0 score of a candidate (0-1); ``iou`` the
+    probabilistic-IoU above which NMS drops the lower-scored of two boxes (0-1); ``imgsz`` (px) the
+    square network input, None for the model's own (a fixed ONNX input, the checkpoint's
+    training size, else 640); ``track`` choose among the candidates by consistency with the previous
+    detection; ``gate`` the scale of that consistency weight, in units of the previous long
+    side."""
+
+    SECTION = "detector.yolo"
+
+    conf: float = param(0.25, _fraction)
+    iou: float = param(0.7, _fraction)
+    imgsz: int | None = param(None, optional(at_least(32)))
+    track: bool = param(True, boolean)
+    gate: float = param(1.0, positive)
+
+
+def model_kind(path: str | Path) -> str | None:
+    """``"onnx"`` for a ``.onnx`` file, ``"pt"`` for an Ultralytics checkpoint (a PyTorch archive
+    whose pickle names ``ultralytics``), None for anything else (e.g. ravs-joint's own weights)."""
+    p = Path(path)
+    if p.suffix.lower() == ".onnx":
+        return "onnx"
+    if not p.is_file():
+        return None
+    try:
+        with zipfile.ZipFile(p) as z:
+            pkl = [n for n in z.namelist() if n.endswith("data.pkl")]
+            return "pt" if pkl and b"ultralytics" in z.read(pkl[0]) else None
+    except (zipfile.BadZipFile, OSError, KeyError):
+        return None
+
+
+def letterbox(image: np.ndarray, size: int) -> tuple[np.ndarray, float, tuple[int, int]]:
+    """Ultralytics' letterbox of a BGR image to ``size``×``size`` px: the network input (1, 3,
+    size, size) float32 RGB in [0, 1], the scale (input px per image px) and the left and top pad (px)."""
+    h, w = image.shape[:2]
+    r = min(size / h, size / w)
+    nw, nh = int(round(w * r)), int(round(h * r))
+    dw, dh = (size - nw) / 2, (size - nh) / 2
+    resized = cv2.resize(image, (nw, nh), interpolation=cv2.INTER_LINEAR) if (nw, nh) != (w, h) else image
+    top, bottom = int(round(dh - 0.1)), int(round(dh + 0.1))
+    left, right = int(round(dw - 0.1)), int(round(dw + 0.1))
+    boxed = cv2.copyMakeBorder(resized, top, bottom, left, right, cv2.BORDER_CONSTANT, value=(PAD, PAD, PAD))
+    x = boxed[..., ::-1].transpose(2, 0, 1)[None].astype(np.float32) / 255.0
+    return np.ascontiguousarray(x), r, (left, top)
+
+
+def _covariance(b: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The Gaussian covariance terms (a, b, c) of boxes ``b`` (n, 5: cx, cy, w, h, angle rad)."""
+    a, bb = b[:, 2] ** 2 / 12.0, b[:, 3] ** 2 / 12.0
+    c, s = np.cos(b[:, 4]), np.sin(b[:, 4])
+    return a * c ** 2 + bb * s ** 2, a * s ** 2 + bb * c ** 2, (a - bb) * c * s
+
+
+def probiou(b1: np.ndarray, b2: np.ndarray, eps: float = 1e-7) -> np.ndarray:
+    """The probabilistic IoU (1 − Hellinger distance of the boxes' Gaussians) of every pair of
+    ``b1`` (n, 5) and ``b2`` (m, 5) (cx, cy, w, h px, angle rad): (n, m)."""
+    x1, y1 = b1[:, None, 0], b1[:, None, 1]
+    x2, y2 = b2[None, :, 0], b2[None, :, 1]
+    a1, bb1, c1 = (t[:, None] for t in _covariance(b1))
+    a2, bb2, c2 = (t[None, :] for t in _covariance(b2))
+    den = (a1 + a2) * (bb1 + bb2) - (c1 + c2) ** 2
+    t1 = ((a1 + a2) * (y1 - y2) ** 2 + (bb1 + bb2) * (x1 - x2) ** 2) / (den + eps) * 0.25
+    t2 = ((c1 + c2) * (x2 - x1) * (y1 - y2)) / (den + eps) * 0.5
+    det = np.sqrt(np.clip(a1 * bb1 - c1 ** 2, 0, None) * np.clip(a2 * bb2 - c2 ** 2, 0, None))
+    t3 = np.log(den / (4 * det + eps) + eps) * 0.5
+    bd = np.clip(t1 + t2 + t3, eps, 100.0)
+    return 1.0 - np.sqrt(1.0 - np.exp(-bd) + eps)
+
+
+def rotated_nms(boxes: np.ndarray, scores: np.ndarray, iou: float) -> np.ndarray:
+    """Indices of the boxes (n, 5) kept, best score first: Ultralytics' fast NMS (a box is dropped
+    when any higher-scored box overlaps it by more than ``iou`` in probabilistic IoU)."""
+    if len(boxes) == 0:
+        return np.zeros(0, dtype=int)
+    order = np.argsort(-scores, kind="stable")
+    b = boxes[order]
+    m = np.triu(probiou(b, b), k=1)
+    return order[m.max(axis=0) < iou]
+
+
+def decode(out: np.ndarray, conf: float, iou: float) -> np.ndarray:
+    """The candidates of class 0 in an OBB model's raw output ``out`` (4 + nc + 1, N) after NMS:
+    (k, 6) ``cx, cy, w, h`` (input px), angle (rad), score, best first."""
+    nc = out.shape[0] - 5
+    x = out.T.astype(np.float64)
+    cls_scores = x[:, 4:4 + nc]
+    j = cls_scores.argmax(axis=1)
+    score = cls_scores[np.arange(len(x)), j]
+    keep = score > conf
+    x, j, score = x[keep], j[keep], score[keep]
+    if len(x) > MAX_NMS:
+        top = np.argsort(-score, kind="stable")[:MAX_NMS]
+        x, j, score = x[top], j[top], score[top]
+    boxes = np.concatenate([x[:, :2] + j[:, None] * MAX_WH, x[:, 2:4], x[:, -1:]], axis=1)
+    k = rotated_nms(boxes, score, iou)
+    k = k[j[k] == 0]
+    return np.concatenate([x[k, :4], x[k, -1:], score[k, None]], axis=1)
+
+
+def _session(path: Path, threads: int | None):
+    """An onnxruntime session on the CPU (``threads`` intra-op threads; None: onnxruntime's choice)."""
+    ort = yolo_deps.onnxruntime()
+    opts = ort.SessionOptions()
+    if threads is not None:
+        opts.intra_op_num_threads = threads
+        opts.inter_op_num_threads = 1
+    opts.log_severity_level = 3
+    try:
+        return ort.InferenceSession(str(path), sess_options=opts, providers=["CPUExecutionProvider"])
+    except Exception as exc:  # noqa: BLE001 - onnxruntime raises its own types for a bad file
+        raise ConfigError(f"yolo model {path}: onnxruntime cannot load it ({str(exc).splitlines()[0][:100]})") from None
+
+
+class YoloDetector(ImageDetector):
+    """``detect(image) -> OBB | None`` with an Ultralytics OBB model (module docstring)."""
+
+    kind = "yolo"
+
+    def __init__(self, model: str | Path, params: YoloParams | None = None, threads: int | None = 1) -> None:
+        """Args:
+            model: an Ultralytics OBB checkpoint (``.pt``) or its ONNX export (``.onnx``).
+            params: the settings (default :class:`YoloParams`).
+            threads: torch or onnxruntime threads while detecting (None: the library's choice).
+
+        Raises:
+            ConfigError: no such file, not a YOLO OBB model, or its package missing
+                (``pip install ravs-joint[yolo]``).
+        """
+        super().__init__()
+        p = Path(model)
+        refuse_folder(p, "yolo model", (".pt", ".onnx"))
+        if not p.is_file():
+            raise ConfigError(f"yolo model {model}: no such file")
+        kind = model_kind(p)
+        if kind is None:
+            raise ConfigError(f"yolo model {model}: not an Ultralytics checkpoint (.pt) or an ONNX export (.onnx)")
+        self.params = params or YoloParams()
+        self.model, self.backend, self.threads = str(model), kind, threads
+        if kind == "onnx":
+            self._sess = _session(p, threads)
+            inp = self._sess.get_inputs()[0]
+            meta = self._sess.get_modelmeta().custom_metadata_map
+            if meta.get("task", "obb") != "obb" or len(inp.shape) != 4:
+                raise ConfigError(f"yolo model {model}: not an OBB model (task {meta.get('task')!r}, input {inp.shape})")
+            fixed = inp.shape[2] if isinstance(inp.shape[2], int) else None
+            if fixed is not None and self.params.imgsz not in (None, fixed):
+                raise ConfigError(f"detector.yolo.imgsz: {self.params.imgsz} px, but {model} takes {fixed} px inputs "
+                                  f"(export it again at that size, or leave imgsz unset)")
+            self.imgsz = int(self.params.imgsz or fixed or 640)
+            self._input = inp.name
+        else:
+            ultra = yolo_deps.ultralytics()
+            import torch
+
+            if threads is not None:
+                torch.set_num_threads(threads)
+            try:
+                self._yolo = ultra.YOLO(str(p), task="obb")
+            except Exception as exc:  # noqa: BLE001 - a checkpoint Ultralytics cannot read is the user's input
+                raise ConfigError(f"yolo model {model}: ultralytics cannot load it ({str(exc).splitlines()[0][:100]})") from None
+            if getattr(self._yolo, "task", "obb") != "obb":
+                raise ConfigError(f"yolo model {model}: a '{self._yolo.task}' model, not an OBB one")
+            trained = (getattr(self._yolo, "overrides", None) or {}).get("imgsz")
+            trained = trained if isinstance(trained, int) else None
+            self.imgsz = int(self.params.imgsz or trained or 640)
+
+    def settings(self) -> dict[str, Any]:
+        """The effective ``detector.yolo`` settings (``imgsz`` resolved) and ``threads``, for run.json."""
+        return {**self.params.as_config(), "imgsz": self.imgsz, "threads": self.threads}
+
+    def candidates(self, image: np.ndarray) -> np.ndarray:
+        """Class-0 candidates in a checked BGR image, (k, 6) ``cx, cy, w, h`` (px), angle (rad), score, best first."""
+        P = self.params
+        if self.backend == "onnx":
+            x, r, (left, top) = letterbox(image, self.imgsz)
+            out = self._sess.run(None, {self._input: x})[0][0]
+            c = decode(out, P.conf, P.iou)
+            c[:, 0] = (c[:, 0] - left) / r
+            c[:, 1] = (c[:, 1] - top) / r
+            c[:, 2:4] /= r
+            return c
+        res = self._yolo.predict(image, imgsz=self.imgsz, conf=P.conf, iou=P.iou, device="cpu",
+                                   rect=False, verbose=False)[0]   # square input, as the ONNX export
+        if res.obb is None or len(res.obb) == 0:
+            return np.zeros((0, 6))
+        xywhr = res.obb.xywhr.cpu().numpy().astype(np.float64)
+        conf = res.obb.conf.cpu().numpy().astype(np.float64)
+        cls = res.obb.cls.cpu().numpy()
+        keep = cls == 0
+        return np.concatenate([xywhr[keep], conf[keep, None]], axis=1)
+
+    def _detect(self, img: np.ndarray) -> OBB | None:
+        c = self.candidates(img)
+        if len(c) == 0:
+            return None
+        weight = c[:, 5].copy()
+        prev = self._prev
+        if self.params.track and prev is not None:
+            gate = self.params.gate * max(prev.w, 1.0)
+            weight *= np.exp(-0.5 * ((c[:, 0] - prev.cx) ** 2 + (c[:, 1] - prev.cy) ** 2) / gate ** 2)
+        best = c[int(np.argmax(weight))]
+        return OBB.make(*best[:5], score=float(best[5]))
