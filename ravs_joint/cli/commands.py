@@ -180,6 +180,8 @@ def cmd_dataset(a: argparse.Namespace) -> int:
 
 
 def cmd_train(a: argparse.Namespace) -> int:
+    if a.backend == "yolo":
+        return _train_yolo(a)
     from ..experiments.detection import format_summary, train_folder
     fig = train_folder(a.data, a.out, epochs=a.epochs, batch=a.batch, lr=a.lr, init=a.init, val_fraction=a.val,
                        seed=a.seed, threads=a.threads, task=a.task, quiet=a.quiet)
@@ -188,6 +190,22 @@ def cmd_train(a: argparse.Namespace) -> int:
     if fig.get("val_images"):
         print(f"validation ({fig['val_images']} images):")
         print(format_summary(fig))
+    return EXIT_OK
+
+
+def _train_yolo(a: argparse.Namespace) -> int:
+    """``train --backend yolo``: an Ultralytics OBB model from its YAML (:mod:`..experiments.yolo_train`)."""
+    from ..experiments.yolo_train import YoloTrainParams, train_yolo
+    if a.init is not None:
+        raise ConfigError("--init: the yolo backend trains from the model YAML only (no pretrained weights)")
+    cfg = {"epochs": a.epochs, "batch": a.batch, "imgsz": a.imgsz, "model_yaml": a.model_yaml, "seed": a.seed,
+           "onnx": a.onnx, **({} if a.threads is None else {"threads": a.threads})}
+    fig = train_yolo(a.data, a.out, YoloTrainParams.from_config(cfg, "train"),
+                     log=(lambda *_: None) if a.quiet else print)
+    val = fig["val"]
+    print(f"trained {fig['model_yaml']} on {fig['n_train']} images in {fig['train_s'] / 60:.1f} min; validation "
+          f"({fig['n_val']} images): mAP50 {val.get('metrics/mAP50(B)', float('nan')):.3f}, mAP50-95 "
+          f"{val.get('metrics/mAP50-95(B)', float('nan')):.3f}; wrote {', '.join(fig['files'])}")
     return EXIT_OK
 
 

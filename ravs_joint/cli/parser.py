@@ -62,7 +62,8 @@ def run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--initial", default="large", help="small | large | DX_MM,DY_MM,DPHI_DEG (--initial=-30,20,5 if negative)")
     p.add_argument("--index", type=int, default=0, help="run of the initial-error set, 0-10")
     p.add_argument("--planner", default=None, help="joint | joint-position | cartesian | ibvs (default: joint)")
-    p.add_argument("--detector", default=None, help="oracle (default) | classical | cnn")
+    p.add_argument("--detector", default=None, help="oracle (default) | classical | cnn | yolo (an Ultralytics OBB model: "
+                                                    "--set detector.weights=M.pt or M.onnx; pip install ravs-joint[yolo])")
     p.add_argument("--duration", type=float, default=None, help=duration_help("default 20"))
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
@@ -173,6 +174,14 @@ def build_parser() -> argparse.ArgumentParser:
     t = sub.add_parser("train", help="train the OBB network on a YOLO-OBB folder (rendered or your own labelled images)")
     t.add_argument("--data", required=True, help="dataset folder (flat: split 75/25 here; or train/ and val/)")
     t.add_argument("--out", required=True, help="weights file to write (.pt)")
+    t.add_argument("--backend", default="cnn", choices=("cnn", "yolo"),
+                   help="cnn (default): this project's network; yolo: an Ultralytics OBB model from its YAML, nothing "
+                        "downloaded (pip install ravs-joint[yolo]); --lr, --val, --init and --task are the cnn's")
+    t.add_argument("--model-yaml", default="yolov8n-obb.yaml",
+                   help="yolo: the architecture, a YAML file or one Ultralytics ships with its scale letter "
+                        "(default yolov8n-obb.yaml; e.g. yolo11n-obb.yaml)")
+    t.add_argument("--imgsz", type=int, default=640, help="yolo: square network input in px (default 640)")
+    t.add_argument("--onnx", action="store_true", help="yolo: also export OUT.onnx (runs with onnxruntime alone)")
     t.add_argument("--epochs", type=int, default=100, help="passes over the training images (default 100)")
     t.add_argument("--batch", type=int, default=16, help="images per step (default 16)")
     t.add_argument("--lr", type=float, default=0.01, help="SGD learning rate (default 0.01)")
@@ -184,7 +193,8 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--quiet", action="store_true")
 
     ev = sub.add_parser("eval-detector", help="mAP50, mAP50-95, detection rate, centre/angle errors and latency on a folder")
-    ev.add_argument("--model", required=True, help="weights file, a task with shipped weights (dsub, horse), or classical")
+    ev.add_argument("--model", required=True, help="weights file, a task with shipped weights (dsub, horse), classical, "
+                                                    "or an Ultralytics OBB model (.pt or .onnx)")
     ev.add_argument("--data", required=True, help="YOLO-OBB folder (its val/ split if it has one, else every image)")
     ev.add_argument("--task", default=None, help="task for --model classical (its aspect)")
     ev.add_argument("--json", default=None, help="also write the figures to this JSON file")
@@ -194,7 +204,8 @@ def build_parser() -> argparse.ArgumentParser:
     src = dt.add_mutually_exclusive_group(required=True)
     src.add_argument("--video", help="video file (anything OpenCV reads)")
     src.add_argument("--images", help="folder of images, in name order")
-    dt.add_argument("--model", required=True, help="weights file, a task with shipped weights, or classical")
+    dt.add_argument("--model", required=True, help="weights file, a task with shipped weights, classical, "
+                                                    "or an Ultralytics OBB model (.pt or .onnx)")
     dt.add_argument("--task", default=None, help="task for --model classical")
     dt.add_argument("--fps", type=float, default=30.0, help="frame rate for --images (default 30)")
     dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")

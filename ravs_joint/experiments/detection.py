@@ -53,7 +53,8 @@ def export_dataset(task: str, scene: str, n: int, out: str, cameras: list[str], 
 
 
 def make_detector(model: str, task: str | None = None, track: bool = False):
-    """A detector from ``model``: ``classical``, a weights file, or a task name with shipped weights
+    """A detector from ``model``: ``classical``, a weights file, an Ultralytics OBB model (``.pt``
+    checkpoint or ``.onnx`` export), or a task name with shipped weights
     (``oracle`` sees no images, so it is not one of them).
 
     Raises:
@@ -61,6 +62,9 @@ def make_detector(model: str, task: str | None = None, track: bool = False):
     """
     if model == "classical":
         return load_detector("classical", task=task)
+    from ..perception.yolo import model_kind
+    if model_kind(model) is not None:
+        return load_detector("yolo", weights=model, track=track)
     if model.endswith(".pt") or Path(model).is_file():
         return load_detector("cnn", weights=model, track=track)
     if shipped_weights(model) is not None:
