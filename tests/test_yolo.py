@@ -218,3 +218,18 @@ def test_errors_are_one_line(trained, tmp_path):
     assert isinstance(make_detector(str(shipped_weights("dsub"))), CnnDetector)
     assert main(["train", "--backend", "yolo", "--data", str(trained["data"]), "--out", str(tmp_path / "x.pt"),
                  "--init", "dsub"]) == 2
+
+
+def test_tta_averages_the_box_with_its_mirror(trained, monkeypatch):
+    det = YoloDetector(trained["onnx"], YoloParams(tta=True))
+    img = cv2.imread(str(open_dataset(trained["data"]).images[0]))
+    W = img.shape[1]
+
+    def fake(image):
+        mirrored = not np.array_equal(image, img)
+        return np.array([[W - 1 - 104, 100, 60, 20, -0.14, 0.8]]) if mirrored else np.array([[100, 100, 60, 20, 0.1, 0.9]])
+
+    monkeypatch.setattr(det, "_candidates", fake)
+    o = det.detect(img)
+    assert (o.cx, o.cy, o.w, o.h, o.angle, o.score) == pytest.approx((102, 100, 60, 20, 0.12, 0.9))
+    assert det.settings()["tta"] is True

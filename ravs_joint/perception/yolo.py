@@ -53,7 +53,8 @@ class YoloParams(Params):
     square network input, None for the model's own (a fixed ONNX input, the checkpoint's
     training size, else 640); ``track`` choose among the candidates by consistency with the previous
     detection; ``gate`` the scale of that consistency weight, in units of the previous long
-    side."""
+    side; ``tta`` also run the model on the image mirrored left-right and average the chosen box
+    with its mirror's (centre, sides, doubled angle), twice the time."""
 
     SECTION = "detector.yolo"
 
@@ -62,6 +63,7 @@ class YoloParams(Params):
     imgsz: int | None = param(None, optional(at_least(32)))
     track: bool = param(True, boolean)
     gate: float = param(1.0, positive)
+    tta: bool = param(False, boolean)
 
 
 def model_kind(path: str | Path) -> str | None:
@@ -221,6 +223,16 @@ class YoloDetector(ImageDetector):
 
     def candidates(self, image: np.ndarray) -> np.ndarray:
         """Class-0 candidates in a checked BGR image, (k, 6) ``cx, cy, w, h`` (px), angle (rad), score, best first."""
+        return self._candidates(image)
+
+    def _mirrored(self, image: np.ndarray) -> np.ndarray:
+        """The candidates of the image mirrored left-right, mapped back into the image."""
+        c = self._candidates(np.ascontiguousarray(image[:, ::-1]))
+        c[:, 0] = image.shape[1] - 1 - c[:, 0]
+        c[:, 4] = -c[:, 4]
+        return c
+
+    def _candidates(self, image: np.ndarray) -> np.ndarray:
         P = self.params
         if self.backend == "onnx":
             x, r, (left, top) = letterbox(image, self.imgsz)
@@ -250,4 +262,15 @@ class YoloDetector(ImageDetector):
             gate = self.params.gate * max(prev.w, 1.0)
             weight *= np.exp(-0.5 * ((c[:, 0] - prev.cx) ** 2 + (c[:, 1] - prev.cy) ** 2) / gate ** 2)
         best = c[int(np.argmax(weight))]
-        return OBB.make(*best[:5], score=float(best[5]))
+        obb = OBB.make(*best[:5], score=float(best[5]))
+        if self.params.tta:
+            m = self._mirrored(img)
+            if len(m):
+                d = np.hypot(m[:, 0] - obb.cx, m[:, 1] - obb.cy)
+                k = int(np.argmin(d))
+                if d[k] < 0.5 * obb.h:
+                    o = OBB.make(*m[k, :5], score=float(m[k, 5]))
+                    a = 0.5 * np.arctan2(np.sin(2 * obb.angle) + np.sin(2 * o.angle), np.cos(2 * obb.angle) + np.cos(2 * o.angle))
+                    obb = OBB.make(0.5 * (obb.cx + o.cx), 0.5 * (obb.cy + o.cy), 0.5 * (obb.w + o.w), 0.5 * (obb.h + o.h),
+                                   a, obb.score)
+        return obb

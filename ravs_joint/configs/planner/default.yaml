@@ -73,6 +73,7 @@ detector:
     imgsz: null         # px, square network input; null = the model's own (ONNX input, training size, else 640)
     track: true         # choose among the candidates by consistency with the previous detection
     gate: 1.0           # scale of that consistency weight, in previous long sides
+    tta: false          # also run the image mirrored left-right and average the two boxes (twice the time)
   oracle:
     noise_px: 0.3       # px, centre noise sigma per axis
     noise_angle: 0.0034906585   # rad (0.2 deg), angle noise sigma
