@@ -231,10 +231,12 @@ def cmd_dataset(a: argparse.Namespace) -> int:
 
 
 def cmd_train(a: argparse.Namespace) -> int:
+    if a.backend == "yolo":
+        return _train_yolo(a)
     from ..experiments.detection import format_summary, train_folder
-    fig = train_folder(a.data, a.out, epochs=a.epochs, batch=a.batch, lr=a.lr, init=a.init, from_scratch=a.from_scratch,
+    fig = train_folder(a.data, a.out, batch=a.batch, lr=a.lr, init=a.init, from_scratch=a.from_scratch,
                        val_fraction=a.val, seed=a.seed, threads=a.threads, task=a.task, quiet=a.quiet, paste=a.paste,
-                       mine=a.mine)
+                       mine=a.mine, **({} if a.epochs is None else {"epochs": a.epochs}))
     start = f"from {fig['init']}" if fig["init"] else "from scratch"
     print(f"trained {start} on {fig['train_images']} images in {fig['minutes']:.1f} min, loss {fig['loss_first']:.3f} -> "
           f"{fig['loss_last']:.3f}; wrote {a.out}")
@@ -247,6 +249,22 @@ def cmd_train(a: argparse.Namespace) -> int:
         if fig["warnings"]:
             print(f"warning: poor validation figures: {'; '.join(fig['warnings'])}. Label more images like those it "
                   "misses, train longer (--epochs), or check the labels", file=sys.stderr)
+    return EXIT_OK
+
+
+def _train_yolo(a: argparse.Namespace) -> int:
+    """``train --backend yolo``: an Ultralytics OBB model from its YAML (:mod:`..experiments.yolo_train`)."""
+    from ..experiments.yolo_train import YoloTrainParams, train_yolo
+    if a.init is not None:
+        raise ConfigError("--init: the yolo backend trains from the model YAML only (no pretrained weights)")
+    cfg = {**({} if a.epochs is None else {"epochs": a.epochs}), "batch": a.batch, "imgsz": a.imgsz, "model_yaml": a.model_yaml, "seed": a.seed,
+           "onnx": a.onnx, **({} if a.threads is None else {"threads": a.threads})}
+    fig = train_yolo(a.data, a.out, YoloTrainParams.from_config(cfg, "train"),
+                     log=(lambda *_: None) if a.quiet else print)
+    val = fig["val"]
+    print(f"trained {fig['model_yaml']} on {fig['n_train']} images in {fig['train_s'] / 60:.1f} min; validation "
+          f"({fig['n_val']} images): mAP50 {val.get('metrics/mAP50(B)', float('nan')):.3f}, mAP50-95 "
+          f"{val.get('metrics/mAP50-95(B)', float('nan')):.3f}; wrote {', '.join(fig['files'])}")
     return EXIT_OK
 
 
