@@ -246,14 +246,17 @@ def cmd_bench(a: argparse.Namespace) -> int:
     if a.bench_command == "compute":
         from ..experiments.compute import main as compute_main
         return compute_main([*(["--json", a.json] if a.json else []), *(["--quick"] if a.quick else [])])
-    if a.jobs < 1:
+    if a.jobs is not None and a.jobs < 1:
         raise ConfigError(f"--jobs: must be at least 1, got {a.jobs}")
+    if a.address is not None and a.executor != "ray":
+        raise ConfigError("--address: only with --executor ray")
     indices = _int_list(a.indices, "--indices")
     if indices is not None and any(not 0 <= i <= 10 for i in indices):
         raise ConfigError(f"--indices: runs of a set are 0..10, got {a.indices}")
     bar = None if a.quiet else progress_bar("run")
     overrides = [*a.overrides, *(["robot.default_limits=true"] if a.default_limits else [])]
-    common = dict(n_jobs=a.jobs, overrides=overrides, indices=indices, duration=a.duration, faults=a.fault, progress=bar)
+    common = dict(n_jobs=a.jobs, overrides=overrides, indices=indices, duration=a.duration, faults=a.fault, progress=bar,
+                  executor=a.executor, address=a.address)
     if a.bench_command == "paper":
         planners = a.planners.split(",") if a.planners else None
         paths = bench_paper(a.out, config=a.config, planners=planners, quick=a.quick, seed=a.seed, **common)

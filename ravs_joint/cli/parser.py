@@ -77,6 +77,19 @@ def bench_default_limits(p: argparse.ArgumentParser) -> None:
                         "(as --set robot.default_limits=true)")
 
 
+def executor_args(p: argparse.ArgumentParser) -> None:
+    """``--jobs``, ``--executor`` and ``--address`` of a bench grid."""
+    p.add_argument("--jobs", type=int, default=None,
+                   help="parallel runs: processes (default 2); with --executor ray the CPUs of the local Ray it starts "
+                        "(default all of this host's), or with --address the most tasks in flight (default no cap)")
+    p.add_argument("--executor", choices=("local", "ray"), default="local",
+                   help="local: processes on this host (default); ray: each run a Ray task, its files sent back here "
+                        "(pip install ravs-joint[cluster])")
+    p.add_argument("--address", default=None, metavar="ADDR",
+                   help="with --executor ray: join a running cluster (auto: the one `ray start` made here, or "
+                        "RAY_ADDRESS; or HOST:PORT); without it a local Ray is started and shut down at the end")
+
+
 def fault_arg(p: argparse.ArgumentParser, every: str = "") -> None:
     """``--fault SPEC``, repeatable (:mod:`ravs_joint.sim.faults`)."""
     p.add_argument("--fault", action="append", default=[], metavar="SPEC",
@@ -109,7 +122,7 @@ def speed_args(bsub: Any) -> None:
                    help="comma-separated (default joint,cartesian,ibvs,joint-position)")
     q.add_argument("--indices", default=None, help="runs of each initial set, small and large (default 2,7)")
     q.add_argument("--duration", type=float, default=8.0, help=duration_help("per run, default 8"))
-    q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+    executor_args(q)
     q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     q.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override a value of every run (after the sweep's own limits)")
@@ -219,7 +232,7 @@ def build_parser() -> argparse.ArgumentParser:
     bt.add_argument("--detector", default="cnn", help="cnn (default) | classical | oracle")
     bt.add_argument("--quick", action="store_true", help="three runs per set (indices 0, 4, 8) instead of 11")
     for q in (bp, bt):
-        q.add_argument("--jobs", type=int, default=2, help="parallel processes (default 2)")
+        executor_args(q)
         q.add_argument("--indices", default=None, help="runs of each set, e.g. 0,4,8 (default all 11)")
         q.add_argument("--duration", type=float, default=None, help=duration_help("per run, default 20, the paper's"))
         q.add_argument("--seed", type=int, default=None, help="random seed (default 0)")

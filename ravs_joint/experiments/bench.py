@@ -1,4 +1,4 @@
-"""Experiment grids run in parallel processes, resumable: ``bench paper`` and ``bench transfer``.
+"""Experiment grids run in parallel processes or on a Ray cluster, resumable: ``bench paper`` and ``bench transfer``.
 
 A grid is a list of :class:`Job` s, one closed-loop run each. Every run keeps its folder
 ``DIR/runs/<system>/<task>/<scene>/<initial>_<index>/<planner>/`` with ``run.json`` and
@@ -196,12 +196,16 @@ def run_job(job: Job, root: str | Path) -> dict[str, Any]:
     return row_from_run(job, json.loads((final / "run.json").read_text()))
 
 
-def run_jobs(jobs: Sequence[Job], root: str | Path, n_jobs: int = 2,
-             progress: Callable[[int, int, dict[str, float]], None] | None = None) -> list[dict[str, Any]]:
-    """Run ``jobs`` in ``n_jobs`` processes (1: in this process); rows in the jobs' order.
+def run_jobs(jobs: Sequence[Job], root: str | Path, n_jobs: int | None = 2,
+             progress: Callable[[int, int, dict[str, float]], None] | None = None,
+             executor: str = "local", address: str | None = None) -> list[dict[str, Any]]:
+    """Run ``jobs`` and return their results.csv rows in the jobs' order.
 
     Finished runs are reused (see :func:`finished`). Every configuration is resolved before any
-    run starts, so bad input fails at once.
+    run starts, so bad input fails at once. ``executor``: ``local`` runs them in ``n_jobs``
+    processes (1: in this process); ``ray`` runs each as a Ray task (:class:`RayExecutor`, with
+    ``address`` and ``n_jobs``). The executor only runs jobs: which are done, their order, the rows
+    and the progress are decided here, the same for both.
     """
     root = Path(root)
     cfgs = [job.config() for job in jobs]
@@ -219,21 +223,144 @@ def run_jobs(jobs: Sequence[Job], root: str | Path, n_jobs: int = 2,
         progress(done, len(jobs), stats)
     # the slowest runs (large images at 30 fps) first, so the last minutes are not one long run
     todo.sort(key=lambda k: jobs[k].camera != "aca2040")
-    if n_jobs <= 1:
-        for k in todo:
-            rows[k] = run_job(jobs[k], root)
+    with make_executor(executor, n_jobs, address) as ex:
+        for k, row in ex.run([(k, jobs[k]) for k in todo], root):
+            rows[k] = row
             done += 1
             if progress:
                 progress(done, len(jobs), stats)
-    else:
-        with ProcessPoolExecutor(n_jobs) as ex:
-            futures = {ex.submit(run_job, jobs[k], root): k for k in todo}
-            for fut in as_completed(futures):
-                rows[futures[fut]] = fut.result()
-                done += 1
-                if progress:
-                    progress(done, len(jobs), stats)
     return [r for r in rows if r is not None]
+
+
+# ----------------------------------------------------------------------------- executors
+EXECUTORS = ("local", "ray")
+
+
+class LocalExecutor:
+    """Jobs in ``n_jobs`` processes on this host (1 or None: in this process), each writing its
+    own folder under the bench folder."""
+
+    def __init__(self, n_jobs: int | None = 2) -> None:
+        self.n_jobs = 2 if n_jobs is None else n_jobs
+
+    def __enter__(self) -> "LocalExecutor":
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        pass
+
+    def run(self, items: Sequence[tuple[int, Job]], root: Path) -> Iterable[tuple[int, dict[str, Any]]]:
+        """``(k, row)`` of every ``(k, job)`` as each finishes."""
+        if self.n_jobs <= 1:
+            for k, job in items:
+                yield k, run_job(job, root)
+            return
+        with ProcessPoolExecutor(self.n_jobs) as ex:
+            futures = {ex.submit(run_job, job, root): k for k, job in items}
+            for fut in as_completed(futures):
+                yield futures[fut], fut.result()
+
+
+def run_job_files(job: Job) -> dict[str, bytes]:
+    """Run one job in a temporary folder and return its files (name to content): what a Ray task
+    sends back to the driver, so the workers need no shared folder."""
+    import tempfile
+    with tempfile.TemporaryDirectory(prefix="ravs-job-") as tmp:
+        final = Path(tmp) / job.rel_dir
+        run_job(job, tmp)
+        return {p.name: p.read_bytes() for p in sorted(final.iterdir()) if p.is_file()}
+
+
+def place_files(job: Job, root: Path, files: Mapping[str, bytes]) -> dict[str, Any]:
+    """Write a run's ``files`` into its folder under ``root`` (a ``.part`` folder renamed when
+    complete, as :func:`run_job` does) and return its results.csv row, read from the file written."""
+    final = root / job.rel_dir
+    part = final.with_name(final.name + ".part")
+    shutil.rmtree(part, ignore_errors=True)
+    part.mkdir(parents=True)
+    for name, data in files.items():
+        (part / name).write_bytes(data)
+    shutil.rmtree(final, ignore_errors=True)
+    os.replace(part, final)
+    return row_from_run(job, json.loads((final / "run.json").read_text()))
+
+
+class RayExecutor:
+    """Jobs as Ray tasks (one CPU each), their files sent back to the driver, which writes them
+    into the bench folder: the workers need ravs-joint installed, not the bench folder.
+
+    ``address``: a running cluster (``auto``: the one ``ray start`` made on this host, or
+    ``RAY_ADDRESS``); None starts a local Ray with ``n_jobs`` CPUs (None: all of this host's) and
+    shuts it down at the end. With an address, ``n_jobs`` (if given) caps the tasks in flight. If
+    Ray is already initialised in this process, that instance is used and left running.
+    """
+
+    def __init__(self, n_jobs: int | None = None, address: str | None = None) -> None:
+        try:
+            import ray
+        except ImportError:
+            raise ConfigError("--executor ray: Ray is not installed: pip install ravs-joint[cluster]") from None
+        self.ray, self.n_jobs, self.address, self.started = ray, n_jobs, address, False
+
+    def __enter__(self) -> "RayExecutor":
+        ray = self.ray
+        if not ray.is_initialized():
+            import logging
+            kw: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.WARNING, log_to_driver=True)
+            try:
+                if self.address is None:
+                    ray.init(num_cpus=self.n_jobs or os.cpu_count(), **kw)
+                else:
+                    ray.init(address=self.address, **kw)
+            except ConnectionError as exc:
+                raise ConfigError(f"--address {self.address}: cannot join a Ray cluster: {str(exc).splitlines()[0]}") from None
+            self.started = True
+        return self
+
+    def __exit__(self, *exc: Any) -> None:
+        if self.started:
+            self.ray.shutdown()
+            self.started = False
+
+    def run(self, items: Sequence[tuple[int, Job]], root: Path) -> Iterable[tuple[int, dict[str, Any]]]:
+        """``(k, row)`` of every ``(k, job)`` as each finishes; on an interrupt the pending tasks
+        are cancelled after the results already back are written."""
+        ray = self.ray
+        task = ray.remote(num_cpus=1, max_retries=0)(run_job_files)
+        cap = self.n_jobs if (self.address is not None and self.n_jobs) else len(items)
+        queue, pending = list(items), {}
+        try:
+            while queue or pending:
+                while queue and len(pending) < max(cap, 1):
+                    k, job = queue.pop(0)
+                    pending[task.remote(job)] = (k, job)
+                ready, _ = ray.wait(list(pending), num_returns=1)
+                for ref in ready:
+                    k, job = pending.pop(ref)
+                    yield k, place_files(job, root, ray.get(ref))
+        except BaseException:               # an interrupt, a failed run, or the caller stopped reading
+            ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=0) if pending else ([], [])
+            for ref in ready:               # finished meanwhile: their files are kept, as the local executor's are
+                k, job = pending.pop(ref)
+                try:
+                    place_files(job, root, ray.get(ref, timeout=0))
+                except Exception:           # noqa: BLE001 - that task failed or was interrupted itself
+                    pass
+            for ref in pending:
+                ray.cancel(ref, force=True)
+            raise
+
+
+def make_executor(name: str = "local", n_jobs: int | None = 2, address: str | None = None) -> LocalExecutor | RayExecutor:
+    """The executor ``name`` (:data:`EXECUTORS`); ConfigError on another, or on ``address``
+    without ``ray``."""
+    if name == "local":
+        if address is not None:
+            raise ConfigError("--address: only with --executor ray")
+        return LocalExecutor(n_jobs)
+    if name == "ray":
+        return RayExecutor(n_jobs, address)
+    raise ConfigError(f"--executor: unknown executor '{name}' (known: {', '.join(EXECUTORS)})")
 
 
 # ----------------------------------------------------------------------------- results.csv
@@ -299,15 +426,16 @@ def _finish(rows: list[dict[str, Any]], out: Path, header: dict[str, Any], kind:
 
 
 def bench_paper(out: str | Path, *, config: str = "paper", planners: Sequence[str] | None = None, quick: bool = False,
-                n_jobs: int = 2, overrides: Sequence[str] = (), seed: int | None = None,
+                n_jobs: int | None = 2, overrides: Sequence[str] = (), seed: int | None = None,
                 indices: Sequence[int] | None = None, duration: float | None = None, faults: Sequence[str] = (),
-                progress: Callable[[int, int, dict[str, float]], None] | None = None) -> dict[str, Path]:
+                progress: Callable[[int, int, dict[str, float]], None] | None = None,
+                executor: str = "local", address: str | None = None) -> dict[str, Path]:
     """The paper's grid for each planner with the reproduction configuration; writes
     ``out/results.csv``, ``out/report.md``, ``out/plots/*.png`` and every run's folder."""
     cfg = load_bench_config(config)
     jobs = with_faults(paper_jobs(cfg, planners, quick, overrides, seed, indices, duration), faults)
     out = Path(out)
-    rows = run_jobs(jobs, out, n_jobs, progress)
+    rows = run_jobs(jobs, out, n_jobs, progress, executor, address)
     header = {"command": f"bench paper{' --quick' if quick else ''}", "configuration": config,
               "planners": ", ".join(dict.fromkeys(j.planner for j in jobs)), "detector": cfg["detector"],
               "seed": jobs[0].seed if jobs else None,
@@ -319,13 +447,14 @@ def bench_paper(out: str | Path, *, config: str = "paper", planners: Sequence[st
 
 def bench_transfer(out: str | Path, *, robots: Sequence[str] | None = None, planners: Sequence[str] = ("joint", "cartesian"),
                    camera: str = "d435", task: str = "dsub", scene: str = "normal", detector: str = "cnn",
-                   indices: Sequence[int] | None = None, n_jobs: int = 2, overrides: Sequence[str] = (), seed: int = 0,
+                   indices: Sequence[int] | None = None, n_jobs: int | None = 2, overrides: Sequence[str] = (), seed: int = 0,
                    duration: float | None = None, faults: Sequence[str] = (),
-                   progress: Callable[[int, int, dict[str, float]], None] | None = None) -> dict[str, Path]:
+                   progress: Callable[[int, int, dict[str, float]], None] | None = None,
+                executor: str = "local", address: str | None = None) -> dict[str, Path]:
     """``task`` with the same detector weights on every robot, both initial sets, each planner."""
     jobs = with_faults(transfer_jobs(robots, planners, camera, task, scene, detector, indices, overrides, seed, duration), faults)
     out = Path(out)
-    rows = run_jobs(jobs, out, n_jobs, progress)
+    rows = run_jobs(jobs, out, n_jobs, progress, executor, address)
     header = {"command": "bench transfer", "task": task, "camera": camera, "scene": scene, "detector": detector,
               "robots": ", ".join(dict.fromkeys(j.robot for j in jobs)), "planners": ", ".join(planners),
               "runs per set": len(indices) if indices is not None else RUNS_PER_SET, "seed": seed,

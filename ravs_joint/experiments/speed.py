@@ -223,10 +223,11 @@ def _tables(speeds: Sequence[float], robots: Mapping[str, str], caps: Mapping[st
 
 
 def bench_speed(out: str | Path, *, speeds: Sequence[float] = DEFAULT_V, robots: Sequence[str] | None = None,
-                planners: Sequence[str] = DEFAULT_PLANNERS, indices: Sequence[int] | None = None, n_jobs: int = 2,
+                planners: Sequence[str] = DEFAULT_PLANNERS, indices: Sequence[int] | None = None, n_jobs: int | None = 2,
                 overrides: Sequence[str] = (), seed: int = 0, duration: float | None = DEFAULT_DURATION,
                 faults: Sequence[str] = (),
-                progress: Callable[[int, int, dict[str, float]], None] | None = None) -> dict[str, Path]:
+                progress: Callable[[int, int, dict[str, float]], None] | None = None,
+                executor: str = "local", address: str | None = None) -> dict[str, Path]:
     """The speed sweep (module docstring); writes ``out/results.csv``, ``out/report.md``,
     ``out/plots/speed_ROBOT.png`` and every run's folder under ``out/runs``. ``robots``:
     ``ROBOT`` or ``ROBOT:CAMERA`` (:func:`robot_cameras`)."""
@@ -239,7 +240,7 @@ def bench_speed(out: str | Path, *, speeds: Sequence[float] = DEFAULT_V, robots:
     pairs = speed_jobs(speeds, cams, planners, caps, idx, duration, overrides, seed)
     pairs = list(zip((v for v, _ in pairs), with_faults([job for _, job in pairs], faults)))
     out = Path(out)
-    base_rows = run_jobs([job for _, job in pairs], out, n_jobs, progress)
+    base_rows = run_jobs([job for _, job in pairs], out, n_jobs, progress, executor, address)
     rows = [speed_row(row, v, json.loads((out / job.rel_dir / "run.json").read_text()))
             for (v, job), row in zip(pairs, base_rows)]
     paths = {"results": write_speed_results(rows, out / "results.csv")}
