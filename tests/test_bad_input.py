@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import io
 import random
+import re
 from pathlib import Path
 
 import pytest
@@ -12,7 +13,7 @@ import yaml
 
 from ravs_joint.cli import main
 from ravs_joint.config import CONFIG_DIR
-from ravs_joint.progress import progress_bar
+from ravs_joint.bars import LOG_SECONDS, progress_bar
 from ravs_joint.sim.resolve import resolve_config
 
 from conftest import arm7_args
@@ -338,7 +339,9 @@ class _Terminal(io.StringIO):
         return True
 
 
-def test_progress_in_a_log_is_plain_lines_at_every_tenth():
+def test_progress_in_a_log_is_plain_lines_the_first_and_the_last():
+    """tqdm off a terminal: no carriage returns; 100 quick epochs give the start line and the last,
+    with the total, the rate and the stats as the postfix."""
     stream = io.StringIO()
     bar = progress_bar("epoch", stream=stream)
     for k in range(1, 101):
@@ -346,16 +349,22 @@ def test_progress_in_a_log_is_plain_lines_at_every_tenth():
     text = stream.getvalue()
     assert "\r" not in text, text
     lines = text.splitlines()
-    assert len(lines) == 10 and lines[0].startswith("epoch 10/100") and lines[-1].startswith("epoch 100/100"), lines
+    assert len(lines) == 2 and lines[0].startswith("epoch:") and "1/100" in lines[0], lines
+    assert "100/100" in lines[-1] and "loss=0.01" in lines[-1] and "epoch/s" in lines[-1], lines
 
 
-def test_progress_in_a_log_is_a_line_every_ten_seconds_at_most():
-    clock = iter(float(s) for s in range(1000))
+def test_progress_in_a_log_is_a_line_every_ten_seconds_at_most(monkeypatch):
+    clock = iter(float(s) for s in range(100_000))
+    monkeypatch.setattr("tqdm.std.time", lambda: next(clock))    # tqdm's clock: a second a reading
     stream = io.StringIO()
-    bar = progress_bar("image", stream=stream, clock=lambda: next(clock))
-    for k in range(1, 36):   # a second each, far from a tenth of the total
+    bar = progress_bar("image", stream=stream)
+    for k in range(1, 101):
         bar(k, 10_000)
-    assert len(stream.getvalue().splitlines()) == 3, stream.getvalue()
+    lines = stream.getvalue().splitlines()
+    assert "\r" not in stream.getvalue()
+    seconds = [int(ln.split("[")[1].split("<")[0].split(":")[1]) for ln in lines[1:]]   # [00:SS<..
+    assert len(lines) >= 3 and all(b - a >= LOG_SECONDS for a, b in zip(seconds, seconds[1:])), lines
+    assert re.search(r"\[00:\d\d<1:\d\d:\d\d, ", lines[-1]), lines    # tqdm's [elapsed<remaining]: the ETA
 
 
 def test_progress_on_a_terminal_redraws_one_line():
@@ -363,14 +372,26 @@ def test_progress_on_a_terminal_redraws_one_line():
     bar = progress_bar("epoch", stream=stream)
     for k in range(1, 6):
         bar(k, 5)
-    assert stream.getvalue().count("\r") == 5 and stream.getvalue().count("\n") == 1
+    text = stream.getvalue()
+    assert text.count("\r") >= 2 and text.count("\n") == 1 and text.endswith("\n"), text
+    assert "5/5" in text.split("\r")[-1]
+
+
+def test_a_quiet_bar_shows_nothing_and_a_bar_nothing_before_its_first_call():
+    stream = io.StringIO()
+    progress_bar("run", stream=stream)                  # made, then the command is refused
+    assert stream.getvalue() == ""
+    bar = progress_bar("run", stream=stream, disable=True)
+    bar(3, 5)
+    bar(5, 5)
+    assert stream.getvalue() == ""
 
 
 def test_detect_progress_in_a_log_has_no_carriage_returns(tmp_path, capsys):
     _images(tmp_path / "imgs", good=30, bad=0)
     assert main(_detect(tmp_path / "imgs", tmp_path / "out")) == 0
     err = capsys.readouterr().err
-    assert "\r" not in err and "frame 30/30" in err, err
+    assert "\r" not in err and "30/30" in err and err.startswith("frame: "), err
 
 
 def test_a_huge_file_is_refused_before_it_is_read(tmp_path, capsys):

@@ -242,7 +242,7 @@ def _bench_speed(a: argparse.Namespace, common: dict[str, Any]) -> dict[str, Pat
 
 def cmd_bench(a: argparse.Namespace) -> int:
     from ..experiments.bench import bench_paper, bench_transfer
-    from ..progress import progress_bar
+    from ..bars import progress_bar
     if a.bench_command == "compute":
         from ..experiments.compute import main as compute_main
         return compute_main([*(["--json", a.json] if a.json else []), *(["--quick"] if a.quick else [])])

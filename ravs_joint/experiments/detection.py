@@ -29,7 +29,7 @@ from ..perception import load_detector, shipped_weights
 from ..perception.dataset import Dataset, open_dataset
 from ..perception.draw import draw_obb
 from ..perception.metrics import Evaluation
-from ..progress import Progress, progress_bar
+from ..bars import ProgressBar, progress_bar
 from ..sources.capture import open_video
 
 #: The image files ``detect --images`` reads from a folder.
@@ -275,7 +275,7 @@ def detect_media(model: str, out: str, video: str | None = None, images: str | N
     return summary
 
 
-def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps: float, bar: Progress | None,
+def _detect_frames(det, frames: Iterable[tuple[int, np.ndarray]], od: Path, fps: float, bar: ProgressBar | None,
                    count: int | None) -> tuple[int, int, list[float]]:
     """Detect every ``(place, frame)`` into ``od/detections.csv`` and ``od/annotated.mp4`` (at
     ``fps`` Hz), showing the progress on ``bar`` against ``count`` frames; returns the frames,

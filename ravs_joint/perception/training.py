@@ -20,7 +20,7 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ..progress import progress_bar
+from ..bars import progress_bar
 from .augment import LocExample, RefExample, Source
 from .decoding import cell_grid, soft_readout, to_tensor
 from .deploy import use_threads
