@@ -553,6 +553,8 @@ def _option_values(m: Media) -> dict[str, list[str]]:
         "--robots": ["ur5e", "ur5e:d435", "ur5e:nope", "nope", "", ","],
         "--config": ["paper", "nope", *files],
         "--v": ["0.1", "0,0.1", "-1", "nan", "x", ""],
+        "--executor": ["local", "ray", "dask"],
+        "--address": ["auto", "127.0.0.1:1"],
         "--json": [str(m.root / "o.json")],
     }
 
@@ -565,11 +567,11 @@ COMMANDS: dict[tuple[str, ...], tuple[tuple[str, ...], tuple[str, ...]]] = {
     ("check-robot",): (("--robot", "--urdf", "--ee-frame", "--home-q", "--camera-mount", "--limits", "--lock"),
                        ("--json", "--default-limits")),
     ("detect",): (("--video", "--images", "--model", "--task", "--fps"), ("--quiet",)),
-    ("bench", "paper"): (("--planners", "--config", "--jobs", "--indices", "--duration", "--seed", "--set"),
+    ("bench", "paper"): (("--planners", "--config", "--jobs", "--executor", "--address", "--indices", "--duration", "--seed", "--set"),
                          ("--quick", "--quiet")),
-    ("bench", "transfer"): (("--robots", "--planners", "--camera", "--task", "--scene", "--detector", "--jobs",
+    ("bench", "transfer"): (("--robots", "--planners", "--camera", "--task", "--scene", "--detector", "--jobs", "--executor", "--address",
                              "--indices", "--duration", "--seed", "--set"), ("--quick", "--quiet")),
-    ("bench", "speed"): (("--v", "--robots", "--planners", "--indices", "--duration", "--jobs", "--seed", "--set"),
+    ("bench", "speed"): (("--v", "--robots", "--planners", "--indices", "--duration", "--jobs", "--executor", "--address", "--seed", "--set"),
                          ("--quiet",)),
     ("bench", "compute"): (("--json",), ("--quick",)),
 }
