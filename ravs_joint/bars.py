@@ -57,6 +57,10 @@ class _Lines:
 class ProgressBar(tqdm):
     """A tqdm bar that is also called as ``bar(k, total, stats)`` (see the module)."""
 
+    def __bool__(self) -> bool:
+        """A bar is a callback, always there (tqdm's own truth is its length, undefined without a total)."""
+        return True
+
     def __call__(self, k: int, total: int | None = None, stats: dict[str, float] | None = None) -> None:
         if self.disable:
             return
@@ -81,7 +85,7 @@ def progress_bar(unit: str = "epoch", stream: TextIO | None = None, disable: boo
     ``disable``: shows nothing (a quiet command)."""
     stream = sys.stderr if stream is None else stream
     # shown from the first call on, not when made: a command refused before its work shows no bar
-    common = dict(desc=unit, unit=f" {unit}", disable=disable, delay=_DELAY)
+    common = dict(desc=unit, unit=unit, disable=disable, delay=_DELAY)
     if is_terminal(stream):
         return ProgressBar(file=stream, dynamic_ncols=True, **common)
     return ProgressBar(file=_Lines(stream), mininterval=LOG_SECONDS, ascii=True, **common)

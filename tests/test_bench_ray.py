@@ -41,11 +41,14 @@ def _mtimes(root):
     return {p.relative_to(root): p.stat().st_mtime_ns for p in sorted(root.glob("runs/**/run.json"))}
 
 
-def test_ray_gives_the_local_results_csv_byte_for_byte(tmp_path, local_ray):
+def test_ray_gives_the_local_results_csv_byte_for_byte(tmp_path, local_ray, capsys):
     conf = str(_config(tmp_path))
     a, b = tmp_path / "local", tmp_path / "ray"
     assert main(["bench", "paper", "--config", conf, *GRID, "--jobs", "2", "--quiet", "--out", str(a)]) == 0
-    assert main(["bench", "paper", "--config", conf, *GRID, "--executor", "ray", "--quiet", "--out", str(b)]) == 0
+    capsys.readouterr()
+    assert main(["bench", "paper", "--config", conf, *GRID, "--executor", "ray", "--out", str(b)]) == 0
+    err = capsys.readouterr().err     # the progress bar, as the local executor shows it: lines in a log
+    assert "\r" not in err and "run: 100%" in err and "4/4" in err.splitlines()[-1], err
     assert len((a / "results.csv").read_text().splitlines()) == 1 + 4
     assert (a / "results.csv").read_bytes() == (b / "results.csv").read_bytes()
     assert sorted(_mtimes(a)) == sorted(_mtimes(b))
