@@ -291,7 +291,7 @@ class RayExecutor:
 
     ``address``: a running cluster (``auto``: the one ``ray start`` made on this host, or
     ``RAY_ADDRESS``); None starts a local Ray with ``n_jobs`` CPUs (None: all of this host's) and
-    shuts it down at the end. With an address, ``n_jobs`` (if given) caps the tasks in flight. If
+    shuts it down at the end (its workers at nice 0, not Ray's 15). With an address, ``n_jobs`` (if given) caps the tasks in flight. If
     Ray is already initialised in this process, that instance is used and left running.
     """
 
@@ -309,7 +309,9 @@ class RayExecutor:
             kw: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.WARNING, log_to_driver=True)
             try:
                 if self.address is None:
-                    ray.init(num_cpus=self.n_jobs or os.cpu_count(), **kw)
+                    # workers at the driver's priority, as the local executor's processes are (Ray's
+                    # default, nice 15, leaves them any other load's leftovers on a shared host)
+                    ray.init(num_cpus=self.n_jobs or os.cpu_count(), _system_config={"worker_niceness": 0}, **kw)
                 else:
                     ray.init(address=self.address, **kw)
             except ConnectionError as exc:
