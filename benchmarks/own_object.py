@@ -36,6 +36,7 @@ import csv
 import importlib.util
 import json
 import math
+import shlex
 import subprocess
 import sys
 import time
@@ -78,11 +79,14 @@ def train_has_backend() -> bool:
     return "--backend" in r.stdout
 
 
-def train(backend: str, data: Path, model: Path, epochs: int | None, threads: int | None, log: Path) -> float | None:
-    """Train ``backend`` on ``data`` into ``model`` (its defaults but ``--epochs``); minutes, or None."""
+def train(backend: str, data: Path, model: Path, epochs: int | None, threads: int | None, log: Path,
+          extra: list[str] | None = None) -> float | None:
+    """Train ``backend`` on ``data`` into ``model`` (its defaults but ``--epochs`` and the ``extra``
+    options); minutes, or None."""
     args = ["train"] + (["--backend", backend] if backend != "cnn" else []) + ["--data", str(data), "--out", str(model)]
     if epochs is not None:
         args += ["--epochs", str(epochs)]
+    args += list(extra or [])
     if threads is not None:
         args += ["--threads", str(threads)]
     print("$ ravs-joint " + " ".join(args), flush=True)
@@ -197,6 +201,7 @@ def main(argv=None) -> None:
     p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--objects", default="usb,L,T", help="comma-separated: usb, L, T (default all three)")
     p.add_argument("--backends", default="cnn,yolo", help="comma-separated: cnn, yolo (default both)")
+    p.add_argument("--yolo-args", default="", help="more options for train --backend yolo, e.g. \"--epochs 30 --imgsz 320\"")
     p.add_argument("--n-train", type=int, default=200)
     p.add_argument("--n-test", type=int, default=100)
     p.add_argument("--seed-train", type=int, default=1601)
@@ -250,7 +255,8 @@ def main(argv=None) -> None:
                 if tfile.is_file():
                     minutes = json.loads(tfile.read_text()).get("minutes")
             else:
-                minutes = train(backend, train_dir, model, a.epochs, a.threads, out / f"{backend}_{obj}.train.log")
+                minutes = train(backend, train_dir, model, a.epochs, a.threads, out / f"{backend}_{obj}.train.log",
+                                shlex.split(a.yolo_args) if backend == "yolo" else None)
                 if minutes is None:
                     per[backend] = {"skipped": f"training failed (see {backend}_{obj}.train.log)"}
                     continue

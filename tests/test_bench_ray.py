@@ -16,7 +16,8 @@ from test_bench import tiny_config
 
 ray = pytest.importorskip("ray")
 
-#: 2 planners x 2 initial sets, 2-s runs, the cnn detector on rendered images
+#: 2 planners x 2 initial sets, 2-s runs, the oracle detector (a cnn run in a fresh Ray worker first imports
+#: torch and builds its nets: tens of seconds on a loaded host for nothing this test checks)
 GRID = ["--planners", "joint,cartesian", "--indices", "8", "--duration", "2"]
 
 
@@ -28,11 +29,11 @@ def local_ray():
 
 
 def _config(tmp_path):
-    """The tiny paper configuration with both initial sets and the cnn detector."""
+    """The tiny paper configuration with both initial sets and the oracle detector."""
     import yaml
     p = tiny_config(tmp_path)
     cfg = yaml.safe_load(p.read_text())
-    cfg.update(initial=["small", "large"], detector="cnn")
+    cfg.update(initial=["small", "large"], detector="oracle")
     p.write_text(yaml.safe_dump(cfg))
     return p
 

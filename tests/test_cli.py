@@ -87,7 +87,7 @@ def test_robot_without_acceleration_or_jerk_limits(tmp_path, command):
     (["servo", "--robot", "ur5e", "--set", "planner.guard.extra_ticks=true", "--out", "x"], "extra_ticks"),
     (["servo", "--robot", "ur5e", "--out", "/proc/nope"], "cannot write"),
     (["servo", "--robot", "panda", "--lock", "panda_finger_joint1=0.5", "--out", "x"], "outside its range"),
-    (["servo", "--robot", "ur5e", "--detector", "yolo", "--out", "x"], "unknown detector 'yolo'"),
+    (["servo", "--robot", "ur5e", "--detector", "yolov9", "--out", "x"], "unknown detector 'yolov9'"),
     (["servo", "--robot", "ur5e", "--scene", "busy", "--out", "x"], "unknown scene 'busy'"),
     (["servo", "--robot", "ur5e", "--task", "usb", "--detector", "cnn", "--out", "x"], "no shipped weights for task 'usb'"),
     (["servo", "--robot", "ur5e", "--detector", "cnn", "--set", "detector.cnn.passes=0", "--out", "x"], "detector.cnn.passes"),
