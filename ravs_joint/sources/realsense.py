@@ -13,11 +13,15 @@ times the focal length apart, and a distortion the pinhole model lacks, are warn
 
 Time: frames carry the device's hardware timestamp (ms). On the loop's clock (s) a frame is at
 ``t = start + (ts - ts0) / 1000``, with ``ts0`` the first frame's timestamp and ``start`` the loop
-time the first frame is taken to be captured at: given, or by default the clock (``clock``,
-``time.monotonic`` unless another is given) when the first frame arrived. The offset is fixed for
-the session, so the device's own spacing of frames is kept exactly (no host jitter); the first
-frame's transport delay (a few ms over USB) is left in the offset, a constant a loop's latency
-parameter absorbs. The device clock's drift against the host (ppm) is not corrected.
+time the first frame is taken to be captured at. Given ``start`` (a playback, a test), the offset
+is fixed for the session. Without it (a live camera) the offset is the smallest ``arrival - ts``
+seen so far, ``arrival`` the clock (``clock``, ``time.monotonic`` unless another is given) when a
+frame is taken: each frame arrives after its capture, so the least delayed one bounds the offset
+best; a first frame that waited in the stream's queue (taken late, when the loop starts) no
+longer shifts every later frame by its wait, and the offset settles on the transport delay (a
+few ms over USB) within the first frames. The device's own spacing of frames is kept (no host
+jitter) but where the offset tightens, and a frame is never put before the one taken before it.
+The device clock's drift against the host (ppm) is not corrected.
 """
 
 from __future__ import annotations
@@ -88,7 +92,8 @@ class RealSenseSource:
         expected: the camera config the servo uses, checked against the device's intrinsics.
         strict: refuse (rather than warn about) intrinsics that differ from ``expected``.
         tolerance: relative tolerance of that check.
-        start: the loop time (s) of the first frame; default the clock when it arrives.
+        start: the loop time (s) of the first frame, a fixed offset; default the clock's least
+            delayed arrival (the module's note).
         clock: the loop's clock (s).
         name: the camera model's name (default ``expected``'s, else ``realsense``).
         timeout_ms: how long :meth:`grab` waits for a frame.
@@ -116,6 +121,7 @@ class RealSenseSource:
             self._check(expected, strict, tolerance)
         self.start, self.clock, self.timeout_ms = start, clock, int(timeout_ms)
         self.ts0: float | None = None
+        self._fixed, self._last_t = start is not None, None
         self.last_timestamp_ms: float | None = None
         self.last_frame_number: int | None = None
 
@@ -131,7 +137,9 @@ class RealSenseSource:
                    + "; ".join(diffs))
             if strict:
                 self.close()
-                raise DeviceError(msg)
+                c = self.camera
+                raise DeviceError(f"{msg} (a camera config with the device's: fx {c.fx:.3f}, fy {c.fy:.3f}, "
+                                  f"cx {c.cx:.3f}, cy {c.cy:.3f})")
             warnings.warn(msg + " (the servo should use the device's: source.camera)", stacklevel=3)
 
     # --- factories --------------------------------------------------------------------------
@@ -224,11 +232,19 @@ class RealSenseSource:
     def time_of(self, timestamp_ms: float, arrival: float) -> float:
         """The loop time (s) of a frame with the hardware timestamp ``timestamp_ms`` that arrived at
         ``arrival`` (loop clock, s): see the module's note."""
+        ts = float(timestamp_ms)
         if self.ts0 is None:
-            self.ts0 = float(timestamp_ms)
+            self.ts0 = ts
+            self._fixed = self.start is not None
             if self.start is None:
                 self.start = arrival
-        return float(self.start) + (float(timestamp_ms) - self.ts0) / 1000.0
+        elif not self._fixed:        # the least delayed arrival so far bounds the offset best
+            self.start = min(float(self.start), arrival - (ts - self.ts0) / 1000.0)
+        t = float(self.start) + (ts - self.ts0) / 1000.0
+        if self._last_t is not None and not self._fixed:
+            t = max(t, self._last_t)
+        self._last_t = t
+        return t
 
     def grab(self) -> Frame | None:
         """The next colour frame (BGR uint8, a copy), or None when a playback has ended.
@@ -310,3 +326,35 @@ class SoftwareCamera:
             started.stop()
             started.close()
             self._recorder = None
+
+
+def realtime_source(arg: str | None, *, built: Any, clock: Any, driver: Any) -> RealSenseSource:
+    """``ravs-joint run --camera-source realsense[:SERIAL]`` (the factory of
+    :mod:`ravs_joint.realtime.registry`): :meth:`RealSenseSource.live` on the device with
+    ``SERIAL`` (none given: the first one found), colour bgr8 at the run's camera config's size and
+    frame rate.
+
+    Intrinsics: the device's are checked against the run's camera config, strictly (the servo
+    plans with the config's): a different size, focal lengths or principal point more than
+    :data:`TOLERANCE` apart, or a distortion the pinhole model lacks, refuse the run in one line
+    that gives the device's values for a camera config.
+
+    Time: the frames' hardware timestamps on the run's clock (``clock.now``): the first frame the
+    run takes is at its arrival, the others at the device's spacing from it (the module's note).
+    The run restarts its clock before the frame thread takes the first frame, so the offset is
+    fixed on the clock the loop uses.
+
+    Raises:
+        ConfigError: the detector reads the simulator's ground truth (``oracle``), which a camera
+            has not.
+        DeviceError: pyrealsense2 missing (``pip install ravs-joint[realsense]``), no device (or
+            none with SERIAL), the mode not offered, or intrinsics that differ; one line each.
+    """
+    from ..errors import ConfigError
+
+    if not built.detector.needs_image:
+        raise ConfigError(f"--camera-source realsense: the {built.spec.detector.kind} detector reads the simulator's "
+                          "ground truth, which a camera has not: give --detector classical or cnn")
+    cam = built.world.camera
+    return RealSenseSource.live(arg, cam.width, cam.height, int(round(cam.fps)), expected=cam, strict=True,
+                                clock=clock.now)
