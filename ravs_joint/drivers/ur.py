@@ -174,3 +174,40 @@ class URDriver:
                     self.control.disconnect()
                 finally:
                     self.receive.disconnect()
+
+
+#: The controller's joints, in its order (the project's UR models name them so).
+UR_JOINTS = ("shoulder_pan_joint", "shoulder_lift_joint", "elbow_joint", "wrist_1_joint", "wrist_2_joint",
+             "wrist_3_joint")
+
+
+def check_ur_model(robot: RobotModel) -> None:
+    """Refuse, in one line, a robot model that is not a UR arm as the controller orders it: six
+    revolute joints named (a prefix allowed, ``ur5e_shoulder_pan_joint``) as :data:`UR_JOINTS`,
+    in that order.
+
+    Raises:
+        DeviceError: the joint count or names or order differ.
+    """
+    names = tuple(robot.joint_names)
+    if robot.nq != 6 or robot.nv != 6 or len(names) != 6 or not all(n.endswith(u) for n, u in zip(names, UR_JOINTS)):
+        raise DeviceError(f"--driver ur: the robot '{robot.name}' is not a UR arm as the controller orders it "
+                          f"(joints {', '.join(names)}; a UR has {', '.join(UR_JOINTS)}): give --robot ur5e "
+                          "or a UR model")
+
+
+def realtime_driver(arg: str | None, *, built: Any, clock: Any) -> URDriver:
+    """``ravs-joint run --driver ur:HOST`` (the factory of :mod:`ravs_joint.realtime.registry`):
+    the run's robot model checked to be a UR (:func:`check_ur_model`) before anything connects,
+    then :meth:`URDriver.from_host` at ``HOST`` with the model's limits, its period the
+    controller's own (``getStepTime``; the run refuses it when it is not ``sim.T_R``), its states
+    stamped on the run's clock (``clock.now``).
+
+    Raises:
+        DeviceError: not a UR model, ur_rtde missing (``pip install ravs-joint[ur]``) or no
+            controller at HOST; one line each.
+    """
+    if not arg:
+        raise DeviceError("--driver ur needs the controller's address: write ur:HOST")
+    check_ur_model(built.robot)
+    return URDriver.from_host(arg, built.robot, clock=clock.now)

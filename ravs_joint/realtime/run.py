@@ -100,15 +100,28 @@ def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotMod
     built = build(RunSpec.from_config(cfg), robot)
     clock = clock or WallClock()
     driver = factory_of(d, DRIVERS, "--driver")(d.arg, built=built, clock=clock)
-    source = factory_of(s, SOURCES, "--camera-source")(s.arg, built=built, clock=clock, driver=driver)
-    if abs(driver.T_R - built.spec.sim.T_R) > 1e-12:
-        raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R {built.spec.sim.T_R:g} s "
-                          "(give --set sim.T_R=...)")
-    warm_up(built)
-    with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
-        with stop_on_signals() if interruptible else nullcontext(None) as stop:
-            return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
-                                  None if out is None else Path(out), stop)
+    source = None
+    try:     # a refusal before the loop (or any way out of it) stops the driver (a UR's script) and closes the camera
+        if abs(driver.T_R - built.spec.sim.T_R) > 1e-12:
+            raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R "
+                              f"{built.spec.sim.T_R:g} s (give --set sim.T_R={driver.T_R:g})")
+        source = factory_of(s, SOURCES, "--camera-source")(s.arg, built=built, clock=clock, driver=driver)
+        warm_up(built)
+        with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
+            with stop_on_signals() if interruptible else nullcontext(None) as stop:
+                return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
+                                      None if out is None else Path(out), stop)
+    except BaseException:      # the loop stopped them already; both may be stopped twice
+        _close(source)
+        driver.stop()
+        raise
+
+
+def _close(source: Any) -> None:
+    """A source's ``close`` when it has one (a camera's stream stopped)."""
+    close = getattr(source, "close", None)
+    if close is not None:
+        close()
 
 
 def warm_up(built: Built, times: int = 3) -> None:
@@ -144,9 +157,7 @@ def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: Watchd
                                spec.sim.duration, spec.detector.latency, clock, synchronized_stop=wd.synchronized,
                                on_tick=recorder.tick, stop=stop, on_abort=aborted)
     finally:
-        close = getattr(source, "close", None)
-        if close is not None:
-            close()
+        _close(source)
     res = loop_result(built.world, built.core, rec.loop, recorder)
     if rec.stop_reason == "watchdog":
         ending = {"ended": "watchdog", "t_reached": float(res.t[-1]) if res.t.size else None}

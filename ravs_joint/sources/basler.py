@@ -248,3 +248,33 @@ class BaslerSource:
             finally:
                 result.Release()
         raise DeviceError(f"Basler source: camera {self.serial} gave no complete frame within {self.timeout_ms} ms ({why})")
+
+
+def realtime_source(arg: str | None, *, built: Any, clock: Any, driver: Any) -> BaslerSource:
+    """``ravs-joint run --camera-source basler[:SERIAL]`` (the factory of
+    :mod:`ravs_joint.realtime.registry`): a :class:`BaslerSource` on the camera with ``SERIAL``
+    (none given: the first one pylon finds), BGR8Packed at the run's camera config's size, frame
+    rate and exposure (the config's ``exposure``, s; none or 0: the camera's own is left).
+
+    Intrinsics: a Basler camera carries none; the run's camera config is the camera's (write the
+    calibrated ones into a camera YAML, as ``configs/cameras/aca2040.yaml``). What the camera can
+    be checked against is: the config's size must fit the sensor (refused otherwise, one line) and
+    every frame must come at that size (refused at the frame otherwise).
+
+    Time: each frame at the run's clock (``clock.now``) when the grab result is retrieved (host
+    timestamps; the camera's own tick counter is not used).
+
+    Raises:
+        ConfigError: the detector reads the simulator's ground truth (``oracle``), which a camera
+            has not.
+        DeviceError: pypylon missing (``pip install ravs-joint[basler]``), no camera (or none with
+            SERIAL), or a setting the camera refuses; one line each.
+    """
+    from ..errors import ConfigError
+
+    if not built.detector.needs_image:
+        raise ConfigError(f"--camera-source basler: the {built.spec.detector.kind} detector reads the simulator's "
+                          "ground truth, which a camera has not: give --detector classical or cnn")
+    exposure = built.spec.config.get("camera", {}).get("exposure")
+    return BaslerSource(built.world.camera, serial=arg, exposure_us=float(exposure) * 1e6 if exposure else None,
+                        clock=clock.now)
