@@ -166,6 +166,25 @@ def test_realsense_time_starts_at_the_clock_of_the_first_arrival():
 
 
 @needs_rs
+def test_realsense_time_takes_the_least_delayed_arrival():
+    # a live stream's first frame waited in the queue (captured ~0.1 s before it was taken): the
+    # offset tightens on the next frames, which arrive 5 ms after their capture, and stays on the
+    # least delayed one (a late arrival does not move it)
+    cfg = _built("ur5e", "d435", 0.1).spec.camera
+    device = SoftwareCamera(cfg)
+    arrivals = iter([100.0, 100.005, 100.021, 100.040])
+    src = device.source(clock=lambda: next(arrivals))
+    image = np.zeros((480, 640, 3), np.uint8)
+    times = []
+    for ts in (5000.0, 5100.0, 5116.0, 5133.0):
+        device.inject(image, ts)
+        times.append(src.grab().t_capture)
+    assert times == pytest.approx([100.0, 100.005, 100.021, 100.038])
+    assert src.start == pytest.approx(99.905)
+    src.close()
+
+
+@needs_rs
 def test_realsense_errors_are_one_line(tmp_path, monkeypatch):
     with pytest.raises(DeviceError, match="no such recording"):
         RealSenseSource.playback(tmp_path / "none.db3")
@@ -287,3 +306,163 @@ def test_basler_errors_are_one_line(tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "pypylon", None)
     with pytest.raises(DeviceError, match=r"pypylon is not installed: pip install ravs-joint\[basler\]"):
         BaslerSource(cfg)
+
+
+# --- through ravs-joint run ------------------------------------------------------------------
+
+#: timing is not judged here (the machine is shared): the deadline trigger out of reach; frames and
+#: the state stay watched
+NO_DEADLINE = ["--set", "watchdog.deadline_margin=10", "--set", "watchdog.deadline_misses=1000000",
+               "--set", "watchdog.frame_timeout=2"]
+
+
+def _run_json(out):
+    import json
+    return json.loads((out / "run.json").read_text())
+
+
+def _keep_the_sim_driver(monkeypatch) -> dict:
+    """``--driver sim``'s factory, wrapped so a test's camera can read the simulated arm's pose."""
+    from ravs_joint.realtime import factories
+    held, make = {}, factories.sim_driver
+
+    def sim_driver(arg, *, built, clock):
+        held["driver"], held["built"] = make(arg, built=built, clock=clock), built
+        return held["driver"]
+
+    monkeypatch.setattr(factories, "sim_driver", sim_driver)
+    return held
+
+
+@needs_rs
+def test_run_on_a_realsense_software_device_servoes_on_the_wall_clock(tmp_path, monkeypatch):
+    # the device discovery of --camera-source realsense (RealSenseSource.live) gives a software device
+    # whose frames a thread renders from the simulated arm's camera as it moves, stamped on a device
+    # clock of its own (ms, stamped when the pose is read, as an exposure): a closed loop through
+    # pyrealsense2 in real time, to convergence (the capture times mapped onto the run's clock by the
+    # least delayed arrival; the first frame waited in the queue through the detector's warm-up)
+    import copy
+    import threading
+    import time
+
+    from ravs_joint.cli import main
+    from ravs_joint.sources import realsense
+
+    held, asked = _keep_the_sim_driver(monkeypatch), []
+
+    def live(serial=None, width=640, height=480, fps=60, **kwargs):
+        asked.append((serial, width, height, fps, kwargs.get("strict"), kwargs.get("expected")))
+        built = held["built"]
+        device, renderer, stop = SoftwareCamera(built.world.camera), copy.deepcopy(built.world.renderer), threading.Event()
+
+        def inject():
+            while not stop.is_set():
+                stamp = time.perf_counter() * 1e3          # the exposure: the pose of now
+                _, pose, twist = held["driver"].camera_now()
+                device.inject(renderer.render(built.world.camera, pose, twist), stamp)
+                stop.wait(1 / 60)
+
+        thread = threading.Thread(target=inject, daemon=True)
+        thread.start()
+
+        def close():
+            stop.set()
+            thread.join()
+            device.close()
+
+        return RealSenseSource(device.syncer, device.profile, on_close=close, **kwargs)
+
+    monkeypatch.setattr(realsense.RealSenseSource, "live", staticmethod(live))
+    out = tmp_path / "rs"
+    assert main(["run", "--robot", "ur5e", "--driver", "sim", "--camera-source", "realsense", "--detector", "cnn",
+                 "--initial", "small", "--index", "2", "--duration", "3", *NO_DEADLINE, "--out", str(out), "--quiet"]) == 0
+    (serial, w, h, fps, strict, expected) = asked[0]
+    assert (serial, w, h, fps, strict) == (None, 640, 480, 60, True) and expected.name == "d435"   # the run's camera
+    run = _run_json(out)
+    rt = run["realtime_loop"]
+    assert run["ended"] == "completed" and run["watchdog_trip"] is None and rt["camera_source"] == "realsense"
+    fe = run["final_error"]
+    assert run["converged"] and abs(fe["dx_mm"]) < MAX_MM and abs(fe["dy_mm"]) < MAX_MM and abs(fe["dphi_deg"]) < MAX_DEG, fe
+    assert rt["frames"]["error"] is None and rt["frames"]["grabbed"] >= 20
+    assert run["detector_timing"]["detections"] >= 10
+    assert set(rt["timing"]["period_error_ms"]) == {"p50", "p99", "max"}
+    assert max(run["limit_ratios"][k] for k in ("velocity", "acceleration", "jerk")) <= 1 + 1e-6
+    with np.load(out / "trajectory.npz") as z:
+        assert np.any(z["qd_cmd"] != 0.0)                   # the device's frames moved the arm
+        assert np.all(np.diff(z["det_t"]) > 0)              # capture times mapped onto the run's clock, in order
+        # the first frame may be from before the first tick (it waited in the queue), not long before
+        assert -1.0 < z["det_t"][0] < 1.0 and z["det_t"][-1] <= z["t"][-1]
+
+
+@needs_rs
+def test_run_refuses_a_realsense_whose_intrinsics_are_not_the_camera_configs(monkeypatch, capsys):
+    from ravs_joint.cli import main
+    from ravs_joint.sources import realsense
+
+    other = Camera(640, 480, 600.0, 610.649, 314.251, 237.778, 60.0, "other")
+    devices = []
+
+    def live(serial=None, width=640, height=480, fps=60, **kwargs):
+        devices.append(SoftwareCamera(other))
+        return RealSenseSource(devices[-1].syncer, devices[-1].profile, on_close=devices[-1].close, **kwargs)
+
+    monkeypatch.setattr(realsense.RealSenseSource, "live", staticmethod(live))
+    assert main(["run", "--robot", "ur5e", "--camera-source", "realsense:123", "--detector", "cnn", "--out", "/nonexistent/x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "differ from the camera config 'd435': fx 600.000 px, the config 612.405" in err[0], err
+    assert "a camera config with the device's: fx 600.000" in err[0]
+    assert devices[0]._started is None                      # the stream was stopped
+
+
+def test_run_names_the_realsense_extra_in_one_line(monkeypatch, capsys):
+    from ravs_joint.cli import main
+
+    monkeypatch.setitem(sys.modules, "pyrealsense2", None)
+    assert main(["run", "--robot", "ur5e", "--camera-source", "realsense", "--detector", "cnn", "--out", "/nonexistent/x"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and err[0].endswith("pip install ravs-joint[realsense]"), err
+
+
+def test_run_with_a_camera_refuses_the_oracle_in_one_line(capsys):
+    from ravs_joint.cli import main
+
+    for source in ("realsense", "basler"):
+        assert main(["run", "--robot", "ur5e", "--camera-source", source, "--out", "/nonexistent/x"]) == 2
+        err = capsys.readouterr().err.strip().splitlines()
+        assert len(err) == 1 and "give --detector classical or cnn" in err[0], err
+
+
+@needs_emulator
+def test_run_on_the_emulated_basler_feeds_its_frames_to_the_loop(tmp_path, monkeypatch):
+    # the emulated camera serves one rendered view of the scene (from the arm's home) through the
+    # run's Basler factory; a closed loop would need the emulator to re-read its folder for every
+    # frame (a restart of grabbing under the frame thread), so the frames here are the home view:
+    # they flow, are detected and command the arm, and run.json is written
+    from ravs_joint.cli import main
+    from ravs_joint.sources import basler
+
+    built = _built("ur5e", "d435", 0.1)
+    robot, cam = built.robot, built.spec.camera
+    folder = tmp_path / "served"
+    folder.mkdir()
+    cv2.imwrite(str(folder / "home.png"), built.world.renderer.render(cam, robot.camera_pose(robot.home_q), np.zeros(6)))
+    made = []
+
+    class Served(basler.BaslerSource):
+        def __init__(self, *args, **kwargs):
+            made.append(kwargs)
+            super().__init__(*args, image_folder=folder, **kwargs)
+
+    monkeypatch.setattr(basler, "BaslerSource", Served)
+    out = tmp_path / "basler"
+    assert main(["run", "--robot", "ur5e", "--driver", "sim", "--camera-source", "basler", "--detector", "cnn",
+                 "--initial", "large", "--index", "2", "--duration", "2", *NO_DEADLINE, "--out", str(out), "--quiet"]) == 0
+    assert made[0]["serial"] is None and made[0]["exposure_us"] == pytest.approx(6000.0)   # d435's exposure, 6 ms
+    run = _run_json(out)
+    rt = run["realtime_loop"]
+    assert run["ended"] == "completed" and run["watchdog_trip"] is None and rt["camera_source"] == "basler"
+    assert rt["frames"]["error"] is None and rt["frames"]["grabbed"] >= 10
+    assert run["detector_timing"]["detections"] >= 5
+    assert set(rt["timing"]["lateness_ms"]) == {"p50", "p99", "max"}
+    with np.load(out / "trajectory.npz") as z:
+        assert np.any(z["qd_cmd"] != 0.0) and np.all(np.diff(z["det_t"]) > 0)
