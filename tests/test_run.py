@@ -118,11 +118,16 @@ def test_registry_parses_and_refuses_in_one_line(tmp_path, capsys):
     for text, reg in (("ur", DRIVERS), ("sim:x", DRIVERS), ("webcam", SOURCES), ("replay", SOURCES)):
         with pytest.raises(ConfigError):
             parse_choice(text, reg, "--x")
-    for opt, value in (("--driver", "ur:10.0.0.2"), ("--driver", "mujoco"), ("--camera-source", "realsense"),
-                       ("--camera-source", "basler:4010")):
+    # mujoco's factory is not written yet; ur, realsense and basler are (tests/test_ur_driver.py and
+    # tests/test_sources_sdk.py run them through run)
+    for opt, value in (("--driver", "mujoco"),):
         assert main(["run", "--robot", "ur5e", opt, value, "--out", str(tmp_path / "x")]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "not available in this build" in err[0], err
+    from ravs_joint.realtime.registry import factory_of
+    for text, reg, opt in (("ur:10.0.0.2", DRIVERS, "--driver"), ("realsense", SOURCES, "--camera-source"),
+                           ("basler:4010", SOURCES, "--camera-source")):
+        assert callable(factory_of(parse_choice(text, reg, opt), reg, opt))     # in this build (the SDKs load lazily)
     assert not (tmp_path / "x").exists()
     assert main(["run", "--robot", "ur5e", "--camera-source", f"replay:{tmp_path}", "--out", str(tmp_path / "x")]) == 2
     assert "give --detector classical or cnn" in capsys.readouterr().err

@@ -253,3 +253,134 @@ def test_from_host_takes_the_controllers_step_time(monkeypatch):
     drv = URDriver.from_host("ur-cb3", robot("ur5e"))
     assert drv.T_R == 0.008
     assert URDriver.from_host("ur-cb3", robot("ur5e"), T_R=0.002).T_R == 0.002
+
+
+# --- through ravs-joint run (--driver ur:HOST) ---------------------------------------------------
+
+
+def test_run_with_no_controller_exits_2_in_one_line(tmp_path, capfd):
+    from ravs_joint.cli import main
+
+    code = main(["run", "--robot", "ur5e", "--driver", "ur:127.0.0.1", "--out", str(tmp_path / "x"), "--quiet"])
+    err = capfd.readouterr().err.strip().splitlines()
+    assert code == 2 and len(err) == 1, err
+    try:
+        import rtde_control  # noqa: F401
+    except ImportError:      # the extra not installed: its install line
+        assert err[0].endswith("ur_rtde is not installed: pip install ravs-joint[ur]"), err
+    else:
+        assert err[0] == ("ravs-joint run: error: Could not connect to 127.0.0.1:30004: is the robot on and is RTDE "
+                          "enabled?"), err
+    assert not (tmp_path / "x").exists()
+
+
+def test_run_without_ur_rtde_names_the_extra_in_one_line(tmp_path, monkeypatch, capsys):
+    import sys
+
+    from ravs_joint.cli import main
+
+    monkeypatch.setitem(sys.modules, "rtde_control", None)
+    assert main(["run", "--robot", "ur5e", "--driver", "ur:10.0.0.2", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["ravs-joint run: error: UR driver: ur_rtde is not installed: pip install ravs-joint[ur]"], err
+
+
+class FakeArm:
+    """A UR controller behind substitute RTDE interfaces: each speedJ moves the joints by its
+    velocity for one step (``step`` s, what ``getStepTime`` reports)."""
+
+    def __init__(self, q, step: float = 0.002) -> None:
+        self.q, self.qd, self.step = np.array(q, float), np.zeros(6), step
+        self.control = FakeControl()
+        arm = self
+
+        class Control:
+            def __init__(self, host):
+                arm.hosts.append(host)
+
+            def getStepTime(self):
+                return arm.step
+
+            def speedJ(self, qd, acceleration, time):
+                arm.qd = np.array(qd, float)
+                arm.q = arm.q + arm.qd * arm.step
+                return arm.control.speedJ(qd, acceleration, time)
+
+            def __getattr__(self, name):      # speedStop, stopScript, disconnect: recorded
+                return getattr(arm.control, name)
+
+        class Receive(FakeReceive):
+            def __init__(self, host):
+                arm.hosts.append(host)
+
+            def getActualQ(self):
+                return list(arm.q)
+
+            def getActualQd(self):
+                return list(arm.qd)
+
+        self.hosts: list[str] = []
+        self.Control, self.Receive = Control, Receive
+
+
+def test_run_refuses_a_robot_that_is_not_a_ur_before_connecting(tmp_path, monkeypatch, capsys):
+    from ravs_joint.cli import main
+
+    arm = FakeArm(np.zeros(6))
+    _fake_rtde(monkeypatch, arm.Control, arm.Receive)
+    assert main(["run", "--robot", "lrmate200id7l", "--driver", "ur:10.0.0.2", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "the robot 'lrmate200id7l' is not a UR arm" in err[0] and "give --robot ur5e" in err[0], err
+    assert arm.hosts == []                    # nothing connected
+
+
+def test_run_refuses_a_controller_period_that_is_not_the_runs_and_stops_the_driver(tmp_path, monkeypatch, capsys):
+    from ravs_joint.cli import main
+
+    arm = FakeArm(robot("ur5e").home_q, step=0.008)      # a CB3 controller, the run at the UR5e's 2 ms
+    _fake_rtde(monkeypatch, arm.Control, arm.Receive)
+    assert main(["run", "--robot", "ur5e", "--driver", "ur:ur-cb3", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "its period 0.008 s is not the run's sim.T_R 0.002 s (give --set sim.T_R=0.008)" in err[0], err
+    assert arm.control.names() == STOPPED and not (tmp_path / "x").exists()   # speedStop, stopScript, disconnected
+
+
+@pytest.fixture(scope="module")
+def short_recording(tmp_path_factory):
+    """The frames of a classical servo run (UR5e, dsub, small error #2) for 0.6 s, with timestamps."""
+    from ravs_joint.sim.run import build_run, resolve_config, simulate_built
+    from ravs_joint.sources import FrameRecorder
+
+    folder = tmp_path_factory.mktemp("urrec") / "frames"
+    rec = FrameRecorder(folder, fps=60.0)
+    simulate_built(build_run(resolve_config(robot="ur5e", initial="small", index=2, detector="classical", duration=0.6)),
+                   frame_sink=rec.on_frame)
+    rec.close()
+    return folder
+
+
+def test_run_streams_speedj_to_a_substitute_controller_and_stops_it(short_recording, monkeypatch):
+    # --driver ur:HOST through the registry's factory: the commands go out as speedJ at the
+    # controller's period with the model's acceleration limit, the joints come back from
+    # getActualQ on the run's clock, and the run ends with speedStop, stopScript, disconnect
+    from ravs_joint.realtime.clock import ManualClock
+    from ravs_joint.realtime.frames import InlineFeed
+    from ravs_joint.realtime.run import resolve_run_config, run_command
+
+    ur5e = robot("ur5e")
+    arm = FakeArm(ur5e.home_q)
+    _fake_rtde(monkeypatch, arm.Control, arm.Receive)
+    cfg = resolve_run_config(driver="ur:10.0.0.2", camera_source=f"replay:{short_recording}", robot="ur5e",
+                             initial="small", index=2, detector="classical", duration=0.5)
+    summary, res, rec = run_command(cfg, None, clock=ManualClock(), feed_type=InlineFeed)
+    assert arm.hosts == ["10.0.0.2", "10.0.0.2"]              # the receive and control interfaces
+    assert summary["realtime_loop"]["driver"] == "ur:10.0.0.2" and rec.trip is None
+    names = arm.control.names()
+    assert names[-3:] == STOPPED and set(names[:-3]) == {"speedJ"}
+    speedj = arm.control.calls[:-3]
+    assert len(speedj) == rec.loop.t.size == summary["realtime_loop"]["timing"]["ticks"]
+    assert all(c[2] == float(np.max(ur5e.limits.acceleration)) and c[3] == 0.002 for c in speedj)
+    np.testing.assert_array_equal(np.array([c[1] for c in speedj]), rec.loop.qd_cmd)   # each command as sent
+    assert np.any(rec.loop.qd_cmd != 0.0) and rec.frames["grabbed"] >= 25
+    # the joints the controller reported are the run's trajectory: the home plus the commands' steps
+    np.testing.assert_allclose(res.q[-1], ur5e.home_q + 0.002 * rec.loop.qd_cmd[:-1].sum(axis=0), atol=1e-12)

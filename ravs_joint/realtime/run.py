@@ -21,9 +21,11 @@ from __future__ import annotations
 
 from contextlib import nullcontext
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from ..config import apply_overrides, check_keys, integer
 from ..core.protocols import Frame
@@ -117,6 +119,23 @@ def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotMod
         raise
 
 
+class MeasuredTicks(TickRecorder):
+    """The ticks of a driver that is not the simulator (a real arm): the joints it measured at each
+    tick stand for the configuration (the simulated one is not there), and for the joint values
+    when each joint has one coordinate (a UR's ``getActualQ`` is not wrapped); otherwise the
+    values from the home (:func:`pinocchio.difference`)."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        super().__init__(SimpleNamespace(robot=robot))
+        self.robot = robot
+
+    def tick(self, state: Any, qd: np.ndarray) -> None:
+        r = self.robot
+        q = np.array(state.q, dtype=float)
+        angles = q if r.nq == r.nv else r.home_angles + pin.difference(r.model, r.home_q, q)
+        self._seen.append((q, qd, angles))
+
+
 def _close(source: Any) -> None:
     """A source's ``close`` when it has one (a camera's stream stopped)."""
     close = getattr(source, "close", None)
@@ -142,7 +161,7 @@ def warm_up(built: Built, times: int = 3) -> None:
 def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: WatchdogParams, clock: Clock,
                    out: Path | None, stop: Any) -> tuple[dict[str, Any], LoopResult, RealtimeRecord]:
     spec = built.spec
-    recorder = TickRecorder(driver)
+    recorder = TickRecorder(driver) if hasattr(driver, "q") and hasattr(driver, "angles") else MeasuredTicks(built.robot)
 
     def aborted(part: RealtimeRecord, exc: BaseException) -> None:
         if out is not None and not isinstance(exc, RavsError) and part.loop.t.size:
