@@ -395,7 +395,7 @@ def test_run_on_a_realsense_software_device_servoes_on_the_wall_clock(tmp_path, 
 
 
 @needs_rs
-def test_run_refuses_a_realsense_whose_intrinsics_are_not_the_camera_configs(monkeypatch, capsys):
+def test_run_refuses_a_realsense_whose_intrinsics_are_not_the_camera_configs(tmp_path, monkeypatch, capsys):
     from ravs_joint.cli import main
     from ravs_joint.sources import realsense
 
@@ -407,27 +407,28 @@ def test_run_refuses_a_realsense_whose_intrinsics_are_not_the_camera_configs(mon
         return RealSenseSource(devices[-1].syncer, devices[-1].profile, on_close=devices[-1].close, **kwargs)
 
     monkeypatch.setattr(realsense.RealSenseSource, "live", staticmethod(live))
-    assert main(["run", "--robot", "ur5e", "--camera-source", "realsense:123", "--detector", "cnn", "--out", "/nonexistent/x"]) == 2
+    assert main(["run", "--robot", "ur5e", "--camera-source", "realsense:123", "--detector", "cnn",
+                 "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "differ from the camera config 'd435': fx 600.000 px, the config 612.405" in err[0], err
     assert "a camera config with the device's: fx 600.000" in err[0]
-    assert devices[0]._started is None                      # the stream was stopped
+    assert devices[0]._started is None and not (tmp_path / "x").exists()    # the stream was stopped
 
 
-def test_run_names_the_realsense_extra_in_one_line(monkeypatch, capsys):
+def test_run_names_the_realsense_extra_in_one_line(tmp_path, monkeypatch, capsys):
     from ravs_joint.cli import main
 
     monkeypatch.setitem(sys.modules, "pyrealsense2", None)
-    assert main(["run", "--robot", "ur5e", "--camera-source", "realsense", "--detector", "cnn", "--out", "/nonexistent/x"]) == 2
+    assert main(["run", "--robot", "ur5e", "--camera-source", "realsense", "--detector", "cnn", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and err[0].endswith("pip install ravs-joint[realsense]"), err
 
 
-def test_run_with_a_camera_refuses_the_oracle_in_one_line(capsys):
+def test_run_with_a_camera_refuses_the_oracle_in_one_line(tmp_path, capsys):
     from ravs_joint.cli import main
 
     for source in ("realsense", "basler"):
-        assert main(["run", "--robot", "ur5e", "--camera-source", source, "--out", "/nonexistent/x"]) == 2
+        assert main(["run", "--robot", "ur5e", "--camera-source", source, "--out", str(tmp_path / "x")]) == 2
         err = capsys.readouterr().err.strip().splitlines()
         assert len(err) == 1 and "give --detector classical or cnn" in err[0], err
 
