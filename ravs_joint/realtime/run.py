@@ -101,6 +101,7 @@ def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotMod
     d, s, wd = check_choices(cfg)
     built = build(RunSpec.from_config(cfg), robot)
     clock = clock or WallClock()
+    warm_up(built)     # before a driver connects or a camera streams: nothing waits on it
     driver = factory_of(d, DRIVERS, "--driver")(d.arg, built=built, clock=clock)
     source = None
     try:     # a refusal before the loop (or any way out of it) stops the driver (a UR's script) and closes the camera
@@ -108,7 +109,6 @@ def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotMod
             raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R "
                               f"{built.spec.sim.T_R:g} s (give --set sim.T_R={driver.T_R:g})")
         source = factory_of(s, SOURCES, "--camera-source")(s.arg, built=built, clock=clock, driver=driver)
-        warm_up(built)
         with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
             with stop_on_signals() if interruptible else nullcontext(None) as stop:
                 return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
