@@ -21,9 +21,11 @@ from __future__ import annotations
 
 from contextlib import nullcontext
 from pathlib import Path
+from types import SimpleNamespace
 from typing import Any, Mapping, Sequence
 
 import numpy as np
+import pinocchio as pin
 
 from ..config import apply_overrides, check_keys, integer
 from ..core.protocols import Frame
@@ -99,16 +101,46 @@ def run_command(cfg: Mapping[str, Any], out: Path | None = None, robot: RobotMod
     d, s, wd = check_choices(cfg)
     built = build(RunSpec.from_config(cfg), robot)
     clock = clock or WallClock()
+    warm_up(built)     # before a driver connects or a camera streams: nothing waits on it
     driver = factory_of(d, DRIVERS, "--driver")(d.arg, built=built, clock=clock)
-    source = factory_of(s, SOURCES, "--camera-source")(s.arg, built=built, clock=clock, driver=driver)
-    if abs(driver.T_R - built.spec.sim.T_R) > 1e-12:
-        raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R {built.spec.sim.T_R:g} s "
-                          "(give --set sim.T_R=...)")
-    warm_up(built)
-    with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
-        with stop_on_signals() if interruptible else nullcontext(None) as stop:
-            return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
-                                  None if out is None else Path(out), stop)
+    source = None
+    try:     # a refusal before the loop (or any way out of it) stops the driver (a UR's script) and closes the camera
+        if abs(driver.T_R - built.spec.sim.T_R) > 1e-12:
+            raise ConfigError(f"--driver {d.text}: its period {driver.T_R:g} s is not the run's sim.T_R "
+                              f"{built.spec.sim.T_R:g} s (give --set sim.T_R={driver.T_R:g})")
+        source = factory_of(s, SOURCES, "--camera-source")(s.arg, built=built, clock=clock, driver=driver)
+        with nullcontext() if out is None else output_folder(out, replaces=RUN_FILES):
+            with stop_on_signals() if interruptible else nullcontext(None) as stop:
+                return _run_and_write(built, driver, source, feed_type(source, built.detector, clock), wd, clock,
+                                      None if out is None else Path(out), stop)
+    except BaseException:      # the loop stopped them already; both may be stopped twice
+        _close(source)
+        driver.stop()
+        raise
+
+
+class MeasuredTicks(TickRecorder):
+    """The ticks of a driver that is not the simulator (a real arm): the joints it measured at each
+    tick stand for the configuration (the simulated one is not there), and for the joint values
+    when each joint has one coordinate (a UR's ``getActualQ`` is not wrapped); otherwise the
+    values from the home (:func:`pinocchio.difference`)."""
+
+    def __init__(self, robot: RobotModel) -> None:
+        super().__init__(SimpleNamespace(robot=robot))
+        self.robot = robot
+
+    def tick(self, state: Any, qd: np.ndarray) -> None:
+        r = self.robot
+        q = np.array(state.q, dtype=float)
+        angles = q if r.nq == r.nv else r.home_angles + pin.difference(r.model, r.home_q, q)
+        self._seen.append((q, qd, angles))
+
+
+def _close(source: Any) -> None:
+    """A source's ``close`` when it has one (a camera's stream stopped)."""
+    close = getattr(source, "close", None)
+    if close is not None:
+        close()
 
 
 def warm_up(built: Built, times: int = 3) -> None:
@@ -129,7 +161,7 @@ def warm_up(built: Built, times: int = 3) -> None:
 def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: WatchdogParams, clock: Clock,
                    out: Path | None, stop: Any) -> tuple[dict[str, Any], LoopResult, RealtimeRecord]:
     spec = built.spec
-    recorder = TickRecorder(driver)
+    recorder = TickRecorder(driver) if hasattr(driver, "q") and hasattr(driver, "angles") else MeasuredTicks(built.robot)
 
     def aborted(part: RealtimeRecord, exc: BaseException) -> None:
         if out is not None and not isinstance(exc, RavsError) and part.loop.t.size:
@@ -144,9 +176,7 @@ def _run_and_write(built: Built, driver: Any, source: Any, feed: Any, wd: Watchd
                                spec.sim.duration, spec.detector.latency, clock, synchronized_stop=wd.synchronized,
                                on_tick=recorder.tick, stop=stop, on_abort=aborted)
     finally:
-        close = getattr(source, "close", None)
-        if close is not None:
-            close()
+        _close(source)
     res = loop_result(built.world, built.core, rec.loop, recorder)
     if rec.stop_reason == "watchdog":
         ending = {"ended": "watchdog", "t_reached": float(res.t[-1]) if res.t.size else None}
