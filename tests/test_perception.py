@@ -251,7 +251,7 @@ def test_a_tracked_target_at_rest_takes_one_refiner_pass_and_a_moved_one_more():
 
 def test_load_detector_errors():
     with pytest.raises(ConfigError, match="unknown detector"):
-        load_detector("yolo", task="dsub")
+        load_detector("yolov9", task="dsub")
     with pytest.raises(ConfigError, match="no shipped weights for task 'usb'"):
         load_detector("cnn", task="usb")
     with pytest.raises(ConfigError, match="no such file"):

@@ -71,7 +71,7 @@ def test_cnn_settings_are_the_effective_ones():
     assert load_detector("cnn", task="horse", tta=False).settings()["tta"] is False
     assert load_detector("cnn", task="dsub", coarse="float32", passes=3).settings() | {"threads": 1} == {
         "threshold": 0.2, "presence": 0.5, "track": True, "gate": 1.0, "passes": 3, "tta": False,
-        "coarse": "float32", "tolerance": 0.75, "track_tolerance": 0.05, "candidates": 3, "rival": 0.3, "threads": 1}
+        "coarse": "float32", "tolerance": 0.75, "track_tolerance": 0.05, "candidates": 3, "rival": 0.3, "low_threshold": 0.05, "threads": 1}
 
 
 def test_classical_settings_name_the_shape_model():

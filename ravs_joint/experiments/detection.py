@@ -147,7 +147,7 @@ def _init_nets(init: str | None, from_scratch: bool):
     return loc.train(), ref.train(), name
 
 
-def train_folder(data_dir: str, out: str, *, epochs: int = 60, batch: int = 16, lr: float = 0.01, init: str | None = None,
+def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16, lr: float = 0.01, init: str | None = None,
                  from_scratch: bool = False, val_fraction: float = 0.25, seed: int = 0, threads: int | None = None,
                  task: str | None = None, quiet: bool = False, paste: bool = True, mine: bool = True) -> dict[str, Any]:
     """Train on a YOLO-OBB folder, write ``out`` and return the validation figures.
@@ -162,7 +162,9 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 60, batch: int = 16, 
 
     The weights file also gets what the detector uses to choose among candidates: the object's
     aspect and sizes (:class:`ravs_joint.perception.prior.ObjectPrior`) and, learned on the
-    validation images, the presence threshold (:mod:`ravs_joint.perception.calibrate`). The
+    validation images, the presence threshold (:mod:`ravs_joint.perception.calibrate`); it
+    recommends every refiner pass (``tolerance`` and ``track_tolerance`` 0: the early stops'
+    bound was measured on the shipped weights only). The
     validation figures include the tail (``*_all``, ``off``) and ``warnings`` lists those
     that are poor (:data:`POOR`).
     """
@@ -213,7 +215,9 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 60, batch: int = 16, 
         val = [ds.load(i) for i in ds.val]
         cut = learn_presence(load_detector("cnn", weights=out, track=False), [v[0] for v in val],
                              [v[1][0] if v[1] else None for v in val])
-        meta["inference"] = {"presence": cut.threshold}
+        # the early stops' bound (cnn.CONTRACTION) was measured on the shipped weights' held-out sets, not on
+        # these: they refine every pass
+        meta["inference"] = {"presence": cut.threshold, "tolerance": 0.0, "track_tolerance": 0.0}
         figures["presence"] = {"threshold": cut.threshold, "hits": cut.hits, "misses": cut.misses,
                                "hits_kept": cut.kept, "misses_refused": cut.refused}
         save(out, loc, ref, meta)

@@ -52,7 +52,7 @@ COARSE = ("auto", "bfloat16", "float32")
 #: held-out sets, 5.5 % (dsub) and 12 % (horse) at the 90th percentile; 0.1 is used as the bound.
 CONTRACTION = 0.1
 #: Settings that a configured None leaves to the weights file's recommendation (else the default).
-DEFERRED = ("track", "tta", "coarse", "presence")
+DEFERRED = ("track", "tta", "coarse", "presence", "tolerance", "track_tolerance")
 
 
 def _coarse(value: Any, where: str) -> str:
@@ -91,6 +91,7 @@ class CnnParams(Params):
     track_tolerance: float = param(0.05, non_negative)
     candidates: int = param(3, at_least(1))
     rival: float = param(0.3, positive)
+    low_threshold: float = param(0.05, positive)
 
     def __post_init__(self) -> None:
         _coarse(self.coarse, f"{self.SECTION}.coarse")
@@ -170,13 +171,19 @@ class CnnDetector(ImageDetector):
                                 freeze(self.refiner, (CROP, CROP), coarse, readout=True) if bf16 else ref, ref)
         return self._nets_cache
 
-    def candidates(self, image: np.ndarray) -> list[Candidate]:
-        """The locator's candidates in ``image`` (checked BGR uint8), best first."""
+    def locate(self, image: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """The locator's output (5, h, w) on ``image`` (checked BGR uint8) and the (2, 3) map of
+        its input from the image."""
         small, A = letterbox(image)
         loc = self._nets()[0]
         with torch.inference_mode():
-            out = loc(image_batch([small]))[0].numpy()
-        return locator_candidates(out, A, self.params.threshold)
+            return loc(image_batch([small]))[0].numpy(), A
+
+    def candidates(self, image: np.ndarray, threshold: float | None = None) -> list[Candidate]:
+        """The locator's candidates in ``image`` (checked BGR uint8) scoring above ``threshold``
+        (default ``params.threshold``), best first."""
+        out, A = self.locate(image)
+        return locator_candidates(out, A, self.params.threshold if threshold is None else threshold)
 
     def refine(self, pyr: Pyramid, cx: float, cy: float, angle: float, w: float, h: float,
                passes: int | None = None, tta: bool | None = None,
@@ -214,7 +221,11 @@ class CnnDetector(ImageDetector):
             obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
             if pres >= P.presence and self._inside(obb, img):
                 return obb
-        best = self.choose(pyr, img, self.candidates(img), P.presence)
+        out, A = self.locate(img)
+        best = self.choose(pyr, img, locator_candidates(out, A, P.threshold), P.presence)
+        if best is None and P.low_threshold < P.threshold:    # a target the locator scores low: presence decides
+            low = [c for c in locator_candidates(out, A, P.low_threshold) if c.score <= P.threshold]
+            best = self.choose(pyr, img, low, P.presence)
         return None if best is None else best[0]
 
     def choose(self, pyr: Pyramid, img: np.ndarray, cands: list[Candidate],

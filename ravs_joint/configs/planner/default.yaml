@@ -62,8 +62,8 @@ detector:
     threads: 1          # torch threads of the detector
     track: true         # start each frame from the previous detection (the locator runs when it is lost)
     passes: 2           # refiner passes
-    tolerance: 0.75     # px: a first frame stops refining once the next pass would move the centre less (0: always all passes)
-    track_tolerance: 0.05  # px: the same for a tracked frame (at rest one pass; not with tta)
+    tolerance: null     # px: a first frame stops refining once the next pass would move the centre less (0: always all passes); null = as the weights recommend (trained by train: 0), else 0.75
+    track_tolerance: null  # px: the same for a tracked frame (at rest one pass; not with tta); null = as the weights recommend (train: 0), else 0.05
     presence: null      # refiner presence below which a candidate is refused; null = as the weights recommend (learned by train), else 0.5
     tta: null           # also read the crop turned by pi in the last pass; null = as the weights recommend (horse: true)
     coarse: auto        # precision of the locator and all refiner passes but the last: auto (bfloat16 if the CPU has it natively), bfloat16, float32
