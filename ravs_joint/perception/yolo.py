@@ -14,6 +14,17 @@ Class 0 is the target. The candidates of class 0 are chosen as the cnn chooses i
 score, or, with a previous detection (``track``), the best score times a Gaussian consistency
 weight on the distance to the previous centre, its scale ``gate`` times the previous long side.
 
+With ``refine`` (a ravs-joint weights file, or a task name with shipped weights such as ``dsub``),
+YOLO detects and chooses the candidate, and the cnn's refiner (:meth:`.cnn.CnnDetector.refine`,
+run on the canonical crop at that box with the cnn's own tolerance settings) gives the box that
+is returned, with YOLO's score: the precision is then the refiner's, not YOLO's. If the refiner's
+presence is below the cnn's presence threshold, YOLO's own box is returned. While tracking
+(``track`` and a previous detection), a frame is refined from the previous detection directly, as
+the cnn tracks, and YOLO runs again only when the refiner's presence drops below that threshold
+(or its box leaves the image): the refiner's crop is centred on the previous box, which moves a
+few px between frames, so it sees the same object YOLO chose, and its presence is the test that
+it still does; YOLO (~100 ms a frame on one CPU thread) then runs on a cold frame only.
+
 Angle convention: the long axis (``w ≥ h``), from +u toward +v, wrapped to [−π/2, π/2)
 (:meth:`.obb.OBB.make` normalizes Ultralytics' ``xywhr``).
 """
@@ -46,6 +57,38 @@ def _fraction(value: Any, where: str) -> float:
     return v
 
 
+def _refine_value(value: Any, where: str) -> str:
+    """A ``refine`` value: a non-empty string (a weights file or a task name, resolved by the detector)."""
+    if isinstance(value, Path):
+        value = str(value)
+    if not isinstance(value, str) or not value.strip():
+        raise ConfigError(f"{where}: expected a ravs-joint weights file or a task name with shipped weights "
+                          f"(e.g. dsub), got {value!r}")
+    return value
+
+
+def refiner_weights(value: str, where: str = "detector.yolo.refine") -> Path:
+    """The weights file a ``refine`` value names: an existing file, or the weights shipped for a task
+    name (:func:`..perception.shipped_weights`).
+
+    Raises:
+        ConfigError: neither (one line, naming the shipped ones).
+    """
+    from . import WEIGHTS_DIR, shipped_weights
+
+    p = Path(value).expanduser()
+    if p.is_file():
+        if model_kind(p) is not None:
+            raise ConfigError(f"{where}: {value} is a YOLO model; give ravs-joint cnn weights or a task name (e.g. dsub)")
+        return p
+    refuse_folder(p, where, (".pt",))
+    shipped = shipped_weights(value) if "/" not in value and "\\" not in value and not value.endswith(".pt") else None
+    if shipped is None:
+        known = ", ".join(sorted(q.stem for q in WEIGHTS_DIR.glob("*.pt"))) or "none"
+        raise ConfigError(f"{where}: {value!r} is neither a weights file nor a task with shipped weights (shipped: {known})")
+    return shipped
+
+
 @dataclass(frozen=True)
 class YoloParams(Params):
     """Attributes: ``conf`` the lowest class-0 score of a candidate (0-1); ``iou`` the
@@ -54,7 +97,11 @@ class YoloParams(Params):
     training size, else 640); ``track`` choose among the candidates by consistency with the previous
     detection; ``gate`` the scale of that consistency weight, in units of the previous long
     side; ``tta`` also run the model on the image mirrored left-right and average the chosen box
-    with its mirror's (centre, sides, doubled angle), twice the time."""
+    with its mirror's (centre, sides, doubled angle), twice the time; ``refine`` None, or a
+    ravs-joint weights file or a task name with shipped weights (``dsub``): the cnn refiner of
+    those weights polishes the chosen box (module docstring: the precision is then the
+    refiner's, YOLO gives the detection and the candidate choice; while tracking, frames are
+    refined from the previous detection and YOLO runs only when the refiner's presence drops)."""
 
     SECTION = "detector.yolo"
 
@@ -64,6 +111,7 @@ class YoloParams(Params):
     track: bool = param(True, boolean)
     gate: float = param(1.0, positive)
     tta: bool = param(False, boolean)
+    refine: str | None = param(None, optional(_refine_value))
 
 
 def model_kind(path: str | Path) -> str | None:
@@ -216,10 +264,20 @@ class YoloDetector(ImageDetector):
             trained = (getattr(self._yolo, "overrides", None) or {}).get("imgsz")
             trained = trained if isinstance(trained, int) else None
             self.imgsz = int(self.params.imgsz or trained or 640)
+        self.refiner = None
+        if self.params.refine is not None:
+            from .cnn import CnnDetector
+
+            self.refiner = CnnDetector(refiner_weights(self.params.refine), threads=1)
+        self._score = 1.0          # YOLO's score of the last box it chose (a tracked frame keeps it)
 
     def settings(self) -> dict[str, Any]:
         """The effective ``detector.yolo`` settings (``imgsz`` resolved) and ``threads``, for run.json."""
-        return {**self.params.as_config(), "imgsz": self.imgsz, "threads": self.threads}
+        out = {**self.params.as_config(), "imgsz": self.imgsz, "threads": self.threads}
+        if self.refiner is not None:
+            out["refine_weights"] = self.refiner.weights
+            out["refiner"] = self.refiner.settings()
+        return out
 
     def candidates(self, image: np.ndarray) -> np.ndarray:
         """Class-0 candidates in a checked BGR image, (k, 6) ``cx, cy, w, h`` (px), angle (rad), score, best first."""
@@ -253,6 +311,31 @@ class YoloDetector(ImageDetector):
         return np.concatenate([xywhr[keep], conf[keep, None]], axis=1)
 
     def _detect(self, img: np.ndarray) -> OBB | None:
+        if self.refiner is None:
+            return self._yolo_box(img)
+        from .pyramid import Pyramid
+
+        cnn, prev = self.refiner, self._prev
+        C = cnn.params
+        pyr = Pyramid(img, local=True)
+        if self.params.track and prev is not None:
+            # tracked: refine from the previous detection, as the cnn does; YOLO only when it is lost
+            early = None if C.tta else (C.track_tolerance or None)
+            obb, pres = cnn.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
+            if pres >= C.presence and cnn._inside(obb, img):
+                return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, self._score)
+        box = self._yolo_box(img)
+        if box is None:
+            return None
+        self._score = box.score
+        # a cold frame: the cnn's own cold settings (no tta, its tolerance)
+        obb, pres = cnn.refine(pyr, box.cx, box.cy, box.angle, box.w, box.h, tta=False, tolerance=C.tolerance or None)
+        if pres < C.presence or not cnn._inside(obb, img):
+            return box
+        return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, box.score)
+
+    def _yolo_box(self, img: np.ndarray) -> OBB | None:
+        """YOLO's own choice: the best candidate (by score and consistency), with ``tta`` its mirror's average."""
         c = self.candidates(img)
         if len(c) == 0:
             return None
