@@ -272,11 +272,12 @@ class YoloDetector(ImageDetector):
         self._score = 1.0          # YOLO's score of the last box it chose (a tracked frame keeps it)
 
     def settings(self) -> dict[str, Any]:
-        """The effective ``detector.yolo`` settings (``imgsz`` resolved) and ``threads``, for run.json."""
+        """The effective ``detector.yolo`` settings (``imgsz`` resolved, ``refine`` the refiner's
+        weights file, a task name resolved to its shipped file) and ``threads``, for run.json; given
+        back as the section, they build the same detector."""
         out = {**self.params.as_config(), "imgsz": self.imgsz, "threads": self.threads}
         if self.refiner is not None:
-            out["refine_weights"] = self.refiner.weights
-            out["refiner"] = self.refiner.settings()
+            out["refine"] = self.refiner.weights       # the weights file a task name resolved to
         return out
 
     def candidates(self, image: np.ndarray) -> np.ndarray:

@@ -75,6 +75,8 @@ detector:
     track: true         # choose among the candidates by consistency with the previous detection
     gate: 1.0           # scale of that consistency weight, in previous long sides
     tta: false          # also run the image mirrored left-right and average the two boxes (twice the time)
+    refine: null        # cnn weights file or task name (dsub): its refiner polishes YOLO's chosen box, the precision is then the
+                        # refiner's (YOLO detects and chooses); tracked frames refine the previous box, YOLO runs when presence drops
   oracle:
     noise_px: 0.3       # px, centre noise sigma per axis
     noise_angle: 0.0034906585   # rad (0.2 deg), angle noise sigma
