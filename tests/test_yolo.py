@@ -233,3 +233,102 @@ def test_tta_averages_the_box_with_its_mirror(trained, monkeypatch):
     o = det.detect(img)
     assert (o.cx, o.cy, o.w, o.h, o.angle, o.score) == pytest.approx((102, 100, 60, 20, 0.12, 0.9))
     assert det.settings()["tta"] is True
+
+
+# --- detector.yolo.refine: the cnn refiner polishes YOLO's chosen box ---------------------------
+
+def _refine_setup(trained, monkeypatch, params=None):
+    """A refining detector on a fixed dataset image, YOLO's candidates fixed at the labelled box
+    (off by a few px and degrees, as YOLO's are), and the ground truth."""
+    det = YoloDetector(trained["onnx"], params or YoloParams(refine="dsub"))
+    img, truth = images(trained["data"], 1)[0]
+    g = truth[0]
+    cands = np.array([[g.cx + 2.5, g.cy - 1.5, g.w * 1.05, g.h * 0.95, g.angle + 0.03, 0.8],
+                      [g.cx + 200, g.cy + 100, g.w, g.h, 0.0, 0.3]])
+    calls = {"yolo": 0}
+
+    def fake(image):
+        calls["yolo"] += 1
+        return cands.copy()
+
+    monkeypatch.setattr(det, "candidates", fake)
+    return det, img, g, cands, calls
+
+
+def test_refine_returns_the_refiners_box_from_yolos(trained, monkeypatch):
+    from ravs_joint.perception.cnn import CnnDetector
+    from ravs_joint.perception.pyramid import Pyramid
+
+    det, img, g, cands, calls = _refine_setup(trained, monkeypatch)
+    assert isinstance(det.refiner, CnnDetector) and det.refiner.threads == 1
+    assert det.settings()["refine"] == str(shipped_weights("dsub"))
+    yolo_box = OBB.make(*cands[0, :5], score=0.8)
+    got = det.detect(img)
+    ref = CnnDetector(shipped_weights("dsub"))
+    want, pres = ref.refine(Pyramid(img, local=True), yolo_box.cx, yolo_box.cy, yolo_box.angle, yolo_box.w, yolo_box.h,
+                            tta=False, tolerance=ref.params.tolerance)
+    assert pres >= ref.params.presence
+    assert (got.cx, got.cy, got.w, got.h, got.angle) == pytest.approx((want.cx, want.cy, want.w, want.h, want.angle))
+    assert got.score == pytest.approx(0.8)                               # YOLO's score
+    assert (got.cx, got.cy) != pytest.approx((yolo_box.cx, yolo_box.cy), abs=0.5)     # not YOLO's box...
+    assert np.hypot(got.cx - g.cx, got.cy - g.cy) < 1.0                  # ...the refiner's, on the object
+    plain = YoloDetector(trained["onnx"])
+    assert plain.refiner is None and plain.settings()["refine"] is None
+
+
+def test_refine_falls_back_to_yolos_box_on_low_presence(trained, monkeypatch):
+    det, img, g, cands, calls = _refine_setup(trained, monkeypatch)
+    real = det.refiner.refine
+    monkeypatch.setattr(det.refiner, "refine", lambda *a, **k: (real(*a, **k)[0], 0.1))   # presence 0.1 < 0.5
+    got, want = det.detect(img), OBB.make(*cands[0, :5], score=0.8)
+    assert (got.cx, got.cy, got.w, got.h, got.angle, got.score) == pytest.approx((want.cx, want.cy, want.w, want.h,
+                                                                                   want.angle, want.score))
+
+
+def test_refine_tracks_from_the_previous_detection_and_runs_yolo_when_lost(trained, monkeypatch):
+    det, img, g, cands, calls = _refine_setup(trained, monkeypatch)
+    first = det.detect(img)
+    assert calls["yolo"] == 1
+    seen = []
+    real = det.refiner.refine
+
+    def spy(pyr, cx, cy, angle, w, h, **k):
+        seen.append((cx, cy))
+        return real(pyr, cx, cy, angle, w, h, **k)
+
+    monkeypatch.setattr(det.refiner, "refine", spy)
+    for _ in range(3):                                                   # tracked: no YOLO, from the last box
+        prev = det._prev
+        o = det.detect(img)
+        assert calls["yolo"] == 1 and seen[-1] == (prev.cx, prev.cy)
+        assert np.hypot(o.cx - first.cx, o.cy - first.cy) < 0.5 and o.score == pytest.approx(0.8)
+    lost = {"n": 0}
+
+    def losing(pyr, cx, cy, angle, w, h, **k):                          # the tracked refine loses it once
+        lost["n"] += 1
+        obb, pres = real(pyr, cx, cy, angle, w, h, **k)
+        return obb, (0.1 if lost["n"] == 1 else pres)
+
+    monkeypatch.setattr(det.refiner, "refine", losing)
+    o = det.detect(img)
+    assert calls["yolo"] == 2 and lost["n"] == 2                         # YOLO ran, then the refiner from its box
+    assert np.hypot(o.cx - first.cx, o.cy - first.cy) < 0.5
+    untracked, _, _, _, calls2 = _refine_setup(trained, monkeypatch, YoloParams(refine="dsub", track=False))
+    for _ in range(3):
+        untracked.detect(img)
+    assert calls2["yolo"] == 3                                           # track off: YOLO every frame
+
+
+def test_a_bad_refine_value_is_a_one_line_config_error(trained, tmp_path):
+    cases = [({"refine": "nosuchtask"}, "neither a weights file nor a task with shipped weights"),
+             ({"refine": str(tmp_path / "none.pt")}, "detector.yolo.refine"),
+             ({"refine": str(trained["onnx"])}, "is a YOLO model"),
+             ({"refine": 3}, "detector.yolo.refine")]
+    for cfg, words in cases:
+        with pytest.raises(ConfigError) as exc:
+            load_detector("yolo", weights=str(trained["onnx"]), **cfg)
+        msg = one_line(exc)
+        assert words in msg and "detector.yolo.refine" in msg, msg
+    with pytest.raises(ConfigError) as exc:
+        load_detector("yolo", weights=str(trained["onnx"]), refine=str(tmp_path))   # a folder
+    assert "detector.yolo.refine" in one_line(exc)
