@@ -89,7 +89,8 @@ def load_detector(kind: str, task: str | TaskSpec | None = None, weights: str | 
             file for ``yolo`` (an Ultralytics OBB ``.pt`` or ``.onnx``, required).
         seed: the oracle's noise seed.
         params: the detector's own settings (``OracleParams``, ``ClassicalParams``, ``CnnParams``
-            ``YoloParams`` fields, ``threads`` for the cnn and yolo, ``shape`` for the classical: a shape file, False
+            ``YoloParams`` fields (``refine``: cnn weights or a task name whose refiner polishes
+            YOLO's box), ``threads`` for the cnn and yolo, ``shape`` for the classical: a shape file, False
             for none, default the one shipped for the task).
 
     Raises:
