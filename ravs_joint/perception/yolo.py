@@ -23,7 +23,8 @@ presence is below the cnn's presence threshold, YOLO's own box is returned. Whil
 the cnn tracks, and YOLO runs again only when the refiner's presence drops below that threshold
 (or its box leaves the image): the refiner's crop is centred on the previous box, which moves a
 few px between frames, so it sees the same object YOLO chose, and its presence is the test that
-it still does; YOLO (~100 ms a frame on one CPU thread) then runs on a cold frame only.
+it still does; YOLO (a 320 px YOLOv8n-OBB: 20-140 ms a frame on one CPU thread here, by the
+host's load, against about 2 ms for a tracked refine) then runs on a cold frame only.
 
 Angle convention: the long axis (``w ≥ h``), from +u toward +v, wrapped to [−π/2, π/2)
 (:meth:`.obb.OBB.make` normalizes Ultralytics' ``xywhr``).
