@@ -221,7 +221,7 @@ def build_parser() -> argparse.ArgumentParser:
     t.add_argument("--imgsz", type=int, default=640, help="yolo: square network input in px (default 640)")
     t.add_argument("--onnx", action="store_true", help="yolo: also export OUT.onnx (runs with onnxruntime alone)")
     t.add_argument("--epochs", type=int, default=None,
-                   help="passes over the training images (default 100)")
+                   help="passes over the training images (default: cnn 250, yolo 100)")
     t.add_argument("--batch", type=int, default=16, help="images per step (default 16)")
     t.add_argument("--lr", type=float, default=0.01, help="SGD learning rate (default 0.01)")
     t.add_argument("--val", type=float, default=0.25, help="validation share of a flat folder (default 0.25)")

@@ -16,17 +16,15 @@ from __future__ import annotations
 import csv
 import json
 import math
-import os
-import shutil
-from concurrent.futures import ProcessPoolExecutor, as_completed
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping, Sequence
 
 from ..config import available, load_named
-from ..sim.spec import config_digest
 from ..errors import ConfigError
 from ..initial import RUNS_PER_SET, SETS
+from .executors import EXECUTORS, LocalExecutor, RayExecutor, make_executor  # noqa: F401 - the bench's API
+from .jobs import Job, finished, row_from_run, run_job  # noqa: F401 - the bench's API
 
 COLUMNS = ("system", "robot", "camera", "task", "scene", "initial", "index", "planner", "detector",
            "dx_mm", "dy_mm", "dphi_deg", "px", "t_r", "t_phi", "converged", "ratio_v", "ratio_a", "ratio_j",
@@ -36,40 +34,6 @@ _FLOATS = {"dx_mm", "dy_mm", "dphi_deg", "px", "t_r", "t_phi", "ratio_v", "ratio
 _BOOLS = {"converged", "position_ok"}
 
 
-@dataclass(frozen=True)
-class Job:
-    """One run of a grid: where it sits (``system`` … ``detector``) and how it is configured
-    (``overrides`` as ``KEY=VALUE`` strings, applied in order; ``seed``; ``duration`` s or None
-    for the configured 20 s; ``faults``: ``--fault`` specs injected, :mod:`ravs_joint.sim.faults`)."""
-
-    system: str
-    robot: str
-    camera: str
-    task: str
-    scene: str
-    initial: str
-    index: int
-    planner: str
-    detector: str
-    overrides: tuple[str, ...] = ()
-    seed: int = 0
-    duration: float | None = None
-    faults: tuple[str, ...] = ()
-
-    @property
-    def rel_dir(self) -> str:
-        """The run's folder relative to the bench folder."""
-        return f"runs/{self.system}/{self.task}/{self.scene}/{self.initial}_{self.index:02d}/{self.planner}"
-
-    def config(self) -> dict[str, Any]:
-        """The run's resolved configuration (raises ConfigError on bad input)."""
-        from ..sim.run import resolve_config
-        return resolve_config(robot=self.robot, camera=self.camera, task=self.task, scene=self.scene,
-                              initial=self.initial, index=self.index, planner=self.planner, detector=self.detector,
-                              duration=self.duration, seed=self.seed, overrides=self.overrides, faults=list(self.faults) or None)
-
-
-# ----------------------------------------------------------------------------- grids
 def load_bench_config(name_or_path: str = "paper") -> dict[str, Any]:
     """A bench configuration (``configs/experiments/NAME.yaml`` or a YAML path), checked."""
     cfg = load_named("experiments", name_or_path)
@@ -147,55 +111,6 @@ def transfer_jobs(robots: Sequence[str] | None = None, planners: Sequence[str] =
 
 
 # ----------------------------------------------------------------------------- running
-def row_from_run(job: Job, doc: Mapping[str, Any]) -> dict[str, Any]:
-    """The results.csv row of a run from its ``run.json`` document."""
-    fe, lr, ini = doc["final_error"], doc["limit_ratios"], doc["initial"]
-    return {"system": job.system, "robot": job.robot, "camera": job.camera, "task": job.task, "scene": job.scene,
-            "initial": job.initial, "index": job.index, "planner": job.planner, "detector": job.detector,
-            "dx_mm": fe["dx_mm"], "dy_mm": fe["dy_mm"], "dphi_deg": fe["dphi_deg"], "px": fe["px"],
-            "t_r": doc["t_r"], "t_phi": doc["t_phi"], "converged": bool(doc["converged"]),
-            "ratio_v": lr["velocity"], "ratio_a": lr["acceleration"], "ratio_j": lr["jerk"],
-            "position_ok": bool(doc["position_limit_ok"]), "t_bound": doc["t_bound"], "t_bound_phi": doc["t_bound_phi"],
-            "dx0_mm": ini["dx_mm"], "dy0_mm": ini["dy_mm"], "dphi0_deg": ini["dphi_deg"], "run_dir": job.rel_dir,
-            "t_settle": doc["t_settle"]}
-
-
-def finished(job: Job, root: Path, cfg: Mapping[str, Any] | None = None) -> dict[str, Any] | None:
-    """The run's ``run.json`` document if the run is complete with the same configuration and judged
-    by the current metrics (it has ``t_settle`` and ``t_bound_parts``), else None."""
-    p = root / job.rel_dir / "run.json"
-    if not (p.is_file() and (p.parent / "trajectory.npz").is_file()):
-        return None
-    try:
-        doc = json.loads(p.read_text())
-    except (OSError, json.JSONDecodeError):
-        return None
-    if doc.get("config_digest") != config_digest(cfg if cfg is not None else job.config()):
-        return None
-    if "t_settle" not in doc or "t_bound_parts" not in doc:  # judged by an older t_bound: run it again
-        return None
-    return doc
-
-
-def run_job(job: Job, root: str | Path) -> dict[str, Any]:
-    """Run one job (its folder is replaced when complete) and return its results.csv row;
-    :func:`run_jobs` decides which jobs are finished already."""
-    import cv2
-    import torch
-    from ..sim.run import run_servo
-    cv2.setNumThreads(1)
-    torch.set_num_threads(1)
-    root = Path(root)
-    final = root / job.rel_dir
-    part = final.with_name(final.name + ".part")
-    shutil.rmtree(part, ignore_errors=True)
-    run_servo(job.config(), out=part)
-    shutil.rmtree(final, ignore_errors=True)
-    os.replace(part, final)
-    # the row from the file written, so a fresh run and a reused one give the same row
-    return row_from_run(job, json.loads((final / "run.json").read_text()))
-
-
 def run_jobs(jobs: Sequence[Job], root: str | Path, n_jobs: int | None = 2,
              progress: Callable[[int, int, dict[str, float]], None] | None = None,
              executor: str = "local", address: str | None = None) -> list[dict[str, Any]]:
@@ -230,139 +145,6 @@ def run_jobs(jobs: Sequence[Job], root: str | Path, n_jobs: int | None = 2,
             if progress:
                 progress(done, len(jobs), stats)
     return [r for r in rows if r is not None]
-
-
-# ----------------------------------------------------------------------------- executors
-EXECUTORS = ("local", "ray")
-
-
-class LocalExecutor:
-    """Jobs in ``n_jobs`` processes on this host (1 or None: in this process), each writing its
-    own folder under the bench folder."""
-
-    def __init__(self, n_jobs: int | None = 2) -> None:
-        self.n_jobs = 2 if n_jobs is None else n_jobs
-
-    def __enter__(self) -> "LocalExecutor":
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        pass
-
-    def run(self, items: Sequence[tuple[int, Job]], root: Path) -> Iterable[tuple[int, dict[str, Any]]]:
-        """``(k, row)`` of every ``(k, job)`` as each finishes."""
-        if self.n_jobs <= 1:
-            for k, job in items:
-                yield k, run_job(job, root)
-            return
-        with ProcessPoolExecutor(self.n_jobs) as ex:
-            futures = {ex.submit(run_job, job, root): k for k, job in items}
-            for fut in as_completed(futures):
-                yield futures[fut], fut.result()
-
-
-def run_job_files(job: Job) -> dict[str, bytes]:
-    """Run one job in a temporary folder and return its files (name to content): what a Ray task
-    sends back to the driver, so the workers need no shared folder."""
-    import tempfile
-    with tempfile.TemporaryDirectory(prefix="ravs-job-") as tmp:
-        final = Path(tmp) / job.rel_dir
-        run_job(job, tmp)
-        return {p.name: p.read_bytes() for p in sorted(final.iterdir()) if p.is_file()}
-
-
-def place_files(job: Job, root: Path, files: Mapping[str, bytes]) -> dict[str, Any]:
-    """Write a run's ``files`` into its folder under ``root`` (a ``.part`` folder renamed when
-    complete, as :func:`run_job` does) and return its results.csv row, read from the file written."""
-    final = root / job.rel_dir
-    part = final.with_name(final.name + ".part")
-    shutil.rmtree(part, ignore_errors=True)
-    part.mkdir(parents=True)
-    for name, data in files.items():
-        (part / name).write_bytes(data)
-    shutil.rmtree(final, ignore_errors=True)
-    os.replace(part, final)
-    return row_from_run(job, json.loads((final / "run.json").read_text()))
-
-
-class RayExecutor:
-    """Jobs as Ray tasks (one CPU each), their files sent back to the driver, which writes them
-    into the bench folder: the workers need ravs-joint installed, not the bench folder.
-
-    ``address``: a running cluster (``auto``: the one ``ray start`` made on this host, or
-    ``RAY_ADDRESS``); None starts a local Ray with ``n_jobs`` CPUs (None: all of this host's) and
-    shuts it down at the end (its workers at nice 0, not Ray's 15). With an address, ``n_jobs`` (if given) caps the tasks in flight. If
-    Ray is already initialised in this process, that instance is used and left running.
-    """
-
-    def __init__(self, n_jobs: int | None = None, address: str | None = None) -> None:
-        try:
-            import ray
-        except ImportError:
-            raise ConfigError("--executor ray: Ray is not installed: pip install ravs-joint[cluster]") from None
-        self.ray, self.n_jobs, self.address, self.started = ray, n_jobs, address, False
-
-    def __enter__(self) -> "RayExecutor":
-        ray = self.ray
-        if not ray.is_initialized():
-            import logging
-            kw: dict[str, Any] = dict(include_dashboard=False, logging_level=logging.WARNING, log_to_driver=True)
-            try:
-                if self.address is None:
-                    # workers at the driver's priority, as the local executor's processes are (Ray's
-                    # default, nice 15, leaves them any other load's leftovers on a shared host)
-                    ray.init(num_cpus=self.n_jobs or os.cpu_count(), _system_config={"worker_niceness": 0}, **kw)
-                else:
-                    ray.init(address=self.address, **kw)
-            except ConnectionError as exc:
-                raise ConfigError(f"--address {self.address}: cannot join a Ray cluster: {str(exc).splitlines()[0]}") from None
-            self.started = True
-        return self
-
-    def __exit__(self, *exc: Any) -> None:
-        if self.started:
-            self.ray.shutdown()
-            self.started = False
-
-    def run(self, items: Sequence[tuple[int, Job]], root: Path) -> Iterable[tuple[int, dict[str, Any]]]:
-        """``(k, row)`` of every ``(k, job)`` as each finishes; on an interrupt the pending tasks
-        are cancelled after the results already back are written."""
-        ray = self.ray
-        task = ray.remote(num_cpus=1, max_retries=0)(run_job_files)
-        cap = self.n_jobs if (self.address is not None and self.n_jobs) else len(items)
-        queue, pending = list(items), {}
-        try:
-            while queue or pending:
-                while queue and len(pending) < max(cap, 1):
-                    k, job = queue.pop(0)
-                    pending[task.remote(job)] = (k, job)
-                ready, _ = ray.wait(list(pending), num_returns=1)
-                for ref in ready:
-                    k, job = pending.pop(ref)
-                    yield k, place_files(job, root, ray.get(ref))
-        except BaseException:               # an interrupt, a failed run, or the caller stopped reading
-            ready, _ = ray.wait(list(pending), num_returns=len(pending), timeout=0) if pending else ([], [])
-            for ref in ready:               # finished meanwhile: their files are kept, as the local executor's are
-                k, job = pending.pop(ref)
-                try:
-                    place_files(job, root, ray.get(ref, timeout=0))
-                except Exception:           # noqa: BLE001 - that task failed or was interrupted itself
-                    pass
-            for ref in pending:
-                ray.cancel(ref, force=True)
-            raise
-
-
-def make_executor(name: str = "local", n_jobs: int | None = 2, address: str | None = None) -> LocalExecutor | RayExecutor:
-    """The executor ``name`` (:data:`EXECUTORS`); ConfigError on another, or on ``address``
-    without ``ray``."""
-    if name == "local":
-        if address is not None:
-            raise ConfigError("--address: only with --executor ray")
-        return LocalExecutor(n_jobs)
-    if name == "ray":
-        return RayExecutor(n_jobs, address)
-    raise ConfigError(f"--executor: unknown executor '{name}' (known: {', '.join(EXECUTORS)})")
 
 
 # ----------------------------------------------------------------------------- results.csv

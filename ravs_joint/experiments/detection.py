@@ -147,7 +147,7 @@ def _init_nets(init: str | None, from_scratch: bool):
     return loc.train(), ref.train(), name
 
 
-def train_folder(data_dir: str, out: str, *, epochs: int = 100, batch: int = 16, lr: float = 0.01, init: str | None = None,
+def train_folder(data_dir: str, out: str, *, epochs: int = 250, batch: int = 16, lr: float = 0.01, init: str | None = None,
                  from_scratch: bool = False, val_fraction: float = 0.25, seed: int = 0, threads: int | None = None,
                  task: str | None = None, quiet: bool = False, paste: bool = True, mine: bool = True) -> dict[str, Any]:
     """Train on a YOLO-OBB folder, write ``out`` and return the validation figures.

@@ -13,7 +13,8 @@ from __future__ import annotations
 import argparse
 import time
 
-from ..perception.training import TrainParams, progress_bar, save, train
+from ..bars import progress_bar
+from ..perception.training import TrainParams, save, train
 from ..sim.datasets import RenderedSource, load_task
 from ..sim.textures import KINDS
 

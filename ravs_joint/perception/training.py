@@ -20,7 +20,6 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ..bars import progress_bar
 from .augment import LocExample, RefExample, Source
 from .decoding import cell_grid, soft_readout, to_tensor
 from .deploy import use_threads
@@ -173,4 +172,4 @@ def save(path: str | Path, loc: LocatorNet, ref: RefinerNet, meta: dict[str, Any
     save_weights(path, loc, ref, meta)
 
 
-__all__ = ["TrainParams", "train", "progress_bar", "save", "locator_loss", "refiner_loss"]
+__all__ = ["TrainParams", "train", "save", "locator_loss", "refiner_loss"]
