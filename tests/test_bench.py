@@ -10,7 +10,7 @@ import yaml
 
 from ravs_joint.cli import main
 from ravs_joint.errors import ConfigError
-from ravs_joint.experiments import bench, plots
+from ravs_joint.experiments import bench, executors, plots
 from ravs_joint.experiments.bench import COLUMNS, Job, load_bench_config, paper_jobs, read_results, run_jobs, write_results
 from ravs_joint.experiments.plots import report_figures
 from ravs_joint.experiments.report import cell_stats, paper_report, reproduction_check
@@ -60,7 +60,7 @@ def test_run_jobs_resumes_and_results_are_reproducible(tmp_path, monkeypatch):
 
     # resumed: nothing runs again
     calls = []
-    monkeypatch.setattr(bench, "run_job", lambda job, root: calls.append(job))
+    monkeypatch.setattr(executors, "run_job", lambda job, root: calls.append(job))   # where the executor calls it
     again = run_jobs(jobs, tmp_path / "a", n_jobs=1)
     assert calls == [] and again == rows
     # a run judged by the older metrics (no t_settle, no t_bound_parts) is not reused
