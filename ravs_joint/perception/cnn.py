@@ -212,14 +212,26 @@ class CnnDetector(ImageDetector):
                     break
         return OBB.make(cx, cy, w, h, angle, presence), presence
 
+    def follow(self, pyr: Pyramid, img: np.ndarray, prev: OBB) -> OBB | None:
+        """A tracked frame: the refiner from the previous detection ``prev`` (``track_tolerance``,
+        ``tta``), or None when it has lost the target (presence below ``presence``, or outside
+        the image)."""
+        P = self.params
+        early = None if P.tta else (P.track_tolerance or None)   # tta's last pass is a pair: no early stop
+        obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
+        return obb if pres >= P.presence and self._inside(obb, img) else None
+
+    def polish(self, pyr: Pyramid, cx: float, cy: float, angle: float, w: float, h: float) -> tuple[OBB, float]:
+        """A cold frame's refinement of a guess (centre px, angle rad, sizes px; no tta, stopped by
+        ``tolerance``): the OBB and its presence."""
+        return self.refine(pyr, cx, cy, angle, w, h, tta=False, tolerance=self.params.tolerance or None)
+
     def _detect(self, img: np.ndarray) -> OBB | None:
         pyr = Pyramid(img, local=True)
         P = self.params
         if P.track and self._prev is not None:
-            prev = self._prev
-            early = None if P.tta else (P.track_tolerance or None)   # tta's last pass is a pair: no early stop
-            obb, pres = self.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
-            if pres >= P.presence and self._inside(obb, img):
+            obb = self.follow(pyr, img, self._prev)
+            if obb is not None:
                 return obb
         out, A = self.locate(img)
         best = self.choose(pyr, img, locator_candidates(out, A, P.threshold), P.presence)
@@ -251,22 +263,20 @@ class CnnDetector(ImageDetector):
         P = self.params
         if not cands:
             return []
-        key = {id(c): c.score for c in cands}
-        if self._prev is not None:
-            prev = self._prev
-            gate = P.gate * max(prev.w, 1.0)
-            key = {id(c): c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2)
-                   for c in cands}
-        ranked = sorted(cands, key=lambda c: -key[id(c)])
-        top = max(key[id(ranked[0])], 1e-12)
+        prev = self._prev
+        gate = P.gate * max(prev.w, 1.0) if prev is not None else 0.0
+        keys = [c.score if prev is None else
+                c.score * np.exp(-0.5 * ((c.cx - prev.cx) ** 2 + (c.cy - prev.cy) ** 2) / gate ** 2) for c in cands]
+        ranked = sorted(zip(keys, cands), key=lambda kc: -kc[0])
+        top = max(ranked[0][0], 1e-12)
         out: list[tuple[Candidate, float, OBB, float]] = []
-        for c in ranked[:P.candidates]:
-            if key[id(c)] < P.rival * top and any(r[3] >= presence for r in out):
+        for key, c in ranked[:P.candidates]:
+            if key < P.rival * top and any(r[3] >= presence for r in out):
                 break
             # a first frame or a lost target: no test-time augmentation (it is for the steady state)
-            obb, pres = self.refine(pyr, c.cx, c.cy, c.angle, c.w, c.h, tta=False, tolerance=P.tolerance or None)
+            obb, pres = self.polish(pyr, c.cx, c.cy, c.angle, c.w, c.h)
             if self._inside(obb, img):
-                out.append((c, float(key[id(c)]), obb, pres))
+                out.append((c, float(key), obb, pres))
         return out
 
     def weigh(self, key: float, presence: float, obb: OBB) -> float:

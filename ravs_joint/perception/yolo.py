@@ -322,16 +322,15 @@ class YoloDetector(ImageDetector):
         pyr = Pyramid(img, local=True)
         if self.params.track and prev is not None:
             # tracked: refine from the previous detection, as the cnn does; YOLO only when it is lost
-            early = None if C.tta else (C.track_tolerance or None)
-            obb, pres = cnn.refine(pyr, prev.cx, prev.cy, prev.angle, prev.w, prev.h, tolerance=early)
-            if pres >= C.presence and cnn._inside(obb, img):
+            obb = cnn.follow(pyr, img, prev)
+            if obb is not None:
                 return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, self._score)
         box = self._yolo_box(img)
         if box is None:
             return None
         self._score = box.score
         # a cold frame: the cnn's own cold settings (no tta, its tolerance)
-        obb, pres = cnn.refine(pyr, box.cx, box.cy, box.angle, box.w, box.h, tta=False, tolerance=C.tolerance or None)
+        obb, pres = cnn.polish(pyr, box.cx, box.cy, box.angle, box.w, box.h)
         if pres < C.presence or not cnn._inside(obb, img):
             return box
         return OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, box.score)
