@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import functools
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -16,6 +17,7 @@ from ravs_joint.core import Frame, RobotState
 from ravs_joint.experiments.robots import urdf_robot_args
 from ravs_joint.robot import RobotModel
 
+os.environ.setdefault("MUJOCO_GL", "egl")    # before any test imports mujoco: offscreen rendering without a display
 DATA = Path(__file__).parent / "data"
 ROBOTS = available("robots")
 

@@ -110,7 +110,7 @@ def test_replay_that_ends_stops_the_arm(recording):
     assert rec.frames["stream_ended"] and np.all(res.qd_cmd[-1] == 0.0)
 
 
-def test_registry_parses_and_refuses_in_one_line(tmp_path, capsys):
+def test_registry_parses_and_refuses_in_one_line(tmp_path, capsys, monkeypatch):
     assert parse_choice("ur:10.0.0.2", DRIVERS, "--driver").arg == "10.0.0.2"
     assert parse_choice("replay:/a:b/c", SOURCES, "--camera-source").arg == "/a:b/c"
     assert parse_choice("realsense", SOURCES, "--camera-source").arg is None
@@ -118,15 +118,17 @@ def test_registry_parses_and_refuses_in_one_line(tmp_path, capsys):
     for text, reg in (("ur", DRIVERS), ("sim:x", DRIVERS), ("webcam", SOURCES), ("replay", SOURCES)):
         with pytest.raises(ConfigError):
             parse_choice(text, reg, "--x")
-    # mujoco's factory is not written yet; ur, realsense and basler are (tests/test_ur_driver.py and
-    # tests/test_sources_sdk.py run them through run)
-    for opt, value in (("--driver", "mujoco"),):
-        assert main(["run", "--robot", "ur5e", opt, value, "--out", str(tmp_path / "x")]) == 2
-        err = capsys.readouterr().err.strip().splitlines()
-        assert len(err) == 1 and "not available in this build" in err[0], err
-    from ravs_joint.realtime.registry import factory_of
+    # a kind whose module is missing from a build (its SDK not installed) is refused before anything is built
+    from ravs_joint.realtime.registry import Entry, factory_of
+    monkeypatch.setitem(DRIVERS, "mujoco", Entry("ravs_joint.no_such_module:realtime_driver"))
+    assert main(["run", "--robot", "ur5e", "--driver", "mujoco", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "not available in this build" in err[0] and "no_such_module" in err[0], err
+    monkeypatch.undo()
+    # ur, realsense, basler and mujoco are (tests/test_ur_driver.py, tests/test_sources_sdk.py and
+    # tests/test_mujoco.py run them through run)
     for text, reg, opt in (("ur:10.0.0.2", DRIVERS, "--driver"), ("realsense", SOURCES, "--camera-source"),
-                           ("basler:4010", SOURCES, "--camera-source")):
+                           ("basler:4010", SOURCES, "--camera-source"), ("mujoco", DRIVERS, "--driver")):
         assert callable(factory_of(parse_choice(text, reg, opt), reg, opt))     # in this build (the SDKs load lazily)
     assert not (tmp_path / "x").exists()
     assert main(["run", "--robot", "ur5e", "--camera-source", f"replay:{tmp_path}", "--out", str(tmp_path / "x")]) == 2

@@ -54,9 +54,10 @@ def duration_help(default: str) -> str:
             "refused with the limit for its robot)")
 
 
-def run_args(p: argparse.ArgumentParser, faults: bool = True) -> None:
+def run_args(p: argparse.ArgumentParser, faults: bool = True, world: bool = True) -> None:
     """What one run servoes and how: camera, task, scene, initial error, planner, detector, time,
-    overrides (and ``--fault``, unless ``faults`` is False)."""
+    overrides (and ``--fault``, unless ``faults`` is False; ``--world`` unless ``world`` is False:
+    ``run`` takes its world from ``--driver``)."""
     p.add_argument("--camera", default="d435", help=f"camera name ({', '.join(available('cameras'))}) or YAML file")
     p.add_argument("--task", default="dsub", help=f"task ({', '.join(available('tasks'))}) or YAML file")
     p.add_argument("--scene", default="normal", help="normal | clutter")
@@ -66,6 +67,11 @@ def run_args(p: argparse.ArgumentParser, faults: bool = True) -> None:
     p.add_argument("--detector", default=None, help="oracle (default) | classical | cnn | yolo (an Ultralytics OBB model: "
                                                     "--set detector.weights=M.pt or M.onnx; pip install ravs-joint[yolo])")
     p.add_argument("--duration", type=float, default=None, help=duration_help("default 20"))
+    if world:
+        p.add_argument("--world", default=None, choices=("kinematic", "mujoco"),
+                       help="kinematic (default: the project's simulator, joints follow their commands exactly) | "
+                            "mujoco (MuJoCo's physics and its rendered camera; pip install ravs-joint[mujoco]; "
+                            "settings under --set sim.mujoco.KEY=VALUE)")
     p.add_argument("--seed", type=int, default=None, help="random seed (default 0)")
     p.add_argument("--set", dest="overrides", action="append", default=[], metavar="KEY=VALUE",
                    help="override any resolved configuration value by its dotted run.json key")
@@ -111,7 +117,7 @@ def run_kwargs(a: argparse.Namespace) -> dict[str, Any]:
     """The robot and run options of a parsed command line, as ``resolve_config`` takes them."""
     return dict(robot_kwargs(a), camera=a.camera, task=a.task, scene=a.scene, initial=a.initial, index=a.index,
                 planner=a.planner, detector=a.detector, duration=a.duration, seed=a.seed, overrides=a.overrides,
-                faults=getattr(a, "fault", None))
+                faults=getattr(a, "fault", None), world=getattr(a, "world", None))
 
 
 def realtime_run_args(sub: Any) -> None:
@@ -124,7 +130,7 @@ def realtime_run_args(sub: Any) -> None:
     r.add_argument("--camera-source", default="render", help=f"{forms(SOURCES)} (default render: the project's renderer "
                                                              "draws the simulated robot's view)")
     robot_args(r)
-    run_args(r, faults=False)
+    run_args(r, faults=False, world=False)
     r.add_argument("--out", required=True, help="output folder, as servo's (run.json, trajectory.npz)")
     r.add_argument("--quiet", action="store_true", help="print nothing but errors")
 

@@ -50,7 +50,8 @@ class Entry:
 
 DRIVERS: dict[str, Entry] = {
     "sim": Entry("ravs_joint.realtime.factories:sim_driver", help="the kinematic simulated robot in real time (dry run)"),
-    "mujoco": Entry("ravs_joint.sim.mujoco_world:realtime_driver", help="MuJoCo physics"),
+    "mujoco": Entry("ravs_joint.sim.mujoco.realtime:realtime_driver",
+                    help="MuJoCo physics in real time (pip install ravs-joint[mujoco]); its camera: --camera-source"),
     "ur": Entry("ravs_joint.drivers.ur:realtime_driver", REQUIRED_ARG, "HOST", "a Universal Robots arm over RTDE (ur_rtde)"),
 }
 

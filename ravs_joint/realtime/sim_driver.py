@@ -69,14 +69,18 @@ class RealtimeSimRobot:
             raise ValueError(f"send_velocity: expected {self.robot.nv} joint velocities, got shape {qd.shape}")
         with self._lock:
             self._advance()
-            self.velocity = qd
+            self._command(qd)
 
     def stop(self) -> None:
         """Zero velocity from now on."""
         with self._lock:
             self._advance()
-            self.velocity = np.zeros(self.robot.nv)
+            self._command(np.zeros(self.robot.nv))
             self.stopped = True
+
+    def _command(self, qd: np.ndarray) -> None:
+        """Hold ``qd`` (nv,) from now on (a subclass's robot takes it its own way)."""
+        self.velocity = qd
 
     def camera_now(self) -> tuple[float, pin.SE3, np.ndarray]:
         """Time (s), camera pose and camera twist (6,) now: what a camera on the arm sees."""

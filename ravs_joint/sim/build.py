@@ -68,6 +68,8 @@ class Built:
         cfg["scene"] = spec.scene.as_config()
         cfg["run"] = spec.run.as_config()
         cfg["sim"] = {"duration": spec.sim.duration, "T_R": spec.sim.T_R, **spec.sim.tracking.as_config()}
+        if spec.sim.world != "kinematic":
+            cfg["sim"].update(world=spec.sim.world, mujoco=spec.sim.mujoco.as_config())
         cfg["detector"] = {**cfg["detector"], spec.detector.kind: self.detector.settings()}
         return cfg
 
@@ -97,7 +99,11 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     det = spec.detector
     detector = faulty_detector(load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **det.settings),
                                spec.faults, camera, spec.seed)
-    renderer = scene_renderer(spec, scene, home) if (detector.needs_image or render) else None
+    images = detector.needs_image or render
+    physics, look = None, None
+    if spec.sim.world == "mujoco":
+        physics, look = mujoco_world(spec, robot, scene, home, images)
+    renderer = scene_renderer(spec, scene, home) if images and physics is None else None
     goal = ImageGoal(camera.fx, camera.fy, camera.cx, camera.cy, spec.working_distance, tuple(target_px),
                      task.phi_target, task.symmetry_period)
     planner = make_planner(spec.planner, robot.with_own_data(), spec.robot.cartesian, spec.sim.T_R, camera.T_D, goal)
@@ -108,8 +114,23 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     if spec.faults:
         timeline = SceneTimeline.of(scene, renderer, spec.faults.of(Jump), camera, spec.working_distance, spec.sim.T_R)
         hooks = FaultHooks(spec.faults, timeline, spec.seed)
-    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer, hooks)
+    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer, hooks, physics, look)
     return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
+
+
+def mujoco_world(spec: RunSpec, robot: RobotModel, scene: Scene, home, images: bool):
+    """The run's MuJoCo world (:mod:`.mujoco`) and the look it takes its textures from.
+
+    Raises:
+        ConfigError: faults are asked for (they are the kinematic world's), or MuJoCo cannot
+            build the world (:func:`~.mujoco.world.build_world`).
+    """
+    if spec.faults:
+        raise ConfigError("--fault: faults are injected in the kinematic world only (drop --world mujoco)")
+    from .mujoco.world import build_world
+    look = scene_renderer(spec, scene, home)
+    return build_world(robot, scene, look, spec.camera, spec.working_distance, spec.sim.T_R, spec.sim.mujoco,
+                       spec.robot.config.get("lock") or {}, images), look
 
 
 def fault_start(spec: RunSpec, robot: RobotModel) -> RobotModel:

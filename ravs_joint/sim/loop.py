@@ -41,6 +41,9 @@ class World:
         renderer: draws the camera's images; None when the detector needs none.
         faults: the injected faults (:mod:`.fault_world`): they wrap the robot and the frames and
             judge the errors against the object's pose over time; None without faults.
+        physics: the :class:`~ravs_joint.sim.mujoco.world.MujocoWorld` when the run is in MuJoCo
+            (its robot and camera replace the kinematic ones), else None.
+        look: the scene's renderer the MuJoCo world took its textures from (its sensor noise).
     """
 
     robot: RobotModel
@@ -50,6 +53,8 @@ class World:
     tracking: Tracking = Tracking()
     renderer: Renderer | None = None
     faults: FaultHooks | None = None
+    physics: Any = None
+    look: Renderer | None = None
 
 
 @dataclass
@@ -67,6 +72,7 @@ class LoopResult:
         events: the core's status events.
         detector_seconds: wall time of each detection (F,), s.
         replans: number of re-plans.
+        physics: the MuJoCo world's report (tracking errors, render times), None in the kinematic one.
     """
 
     t: np.ndarray
@@ -79,6 +85,7 @@ class LoopResult:
     events: EventLog
     detector_seconds: np.ndarray
     replans: int
+    physics: dict[str, Any] | None = None
 
 
 class TickRecorder:
@@ -136,9 +143,13 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
         on_abort: called with the result of the ticks done and the exception when one leaves
             the loop, before it goes on (to write what exists).
     """
-    sim = SimulatedRobot(world.robot, world.T_R, world.tracking)
+    frames = None
+    if world.physics is not None:
+        sim, frames = world.physics.start(world.scene, world.camera, world.look)
+    else:
+        sim = SimulatedRobot(world.robot, world.T_R, world.tracking)
     if source is None:
-        source = SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
+        source = frames if frames is not None else SceneFrames(world.camera, world.scene, CameraOnRobot(sim), world.renderer)
     driver, source = (sim, source) if world.faults is None else world.faults.attach(sim, source)
     rec = TickRecorder(sim)
 
@@ -146,9 +157,16 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
         if on_abort is not None:
             on_abort(loop_result(world, core, out, rec), exc)
 
-    out = run_loop(core, driver, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick, stop=stop,
-                   on_abort=aborted)
-    return loop_result(world, core, out, rec)
+    try:
+        out = run_loop(core, driver, source, detector, timing, on_frame=frame_sink, on_tick=rec.tick, stop=stop,
+                       on_abort=aborted)
+    finally:
+        if frames is not None:
+            frames.close()
+    res = loop_result(world, core, out, rec)
+    if world.physics is not None:
+        res.physics = {**world.physics.describe(), **sim.report(), **(frames.report() if source is frames else {})}
+    return res
 
 
 def loop_result(world: World, core: ServoCore, out: LoopRecord, rec: TickRecorder) -> LoopResult:

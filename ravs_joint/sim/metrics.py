@@ -210,4 +210,5 @@ def summarize(built: Built, res: LoopResult) -> dict[str, Any]:
                             "detections": int(np.sum(np.isfinite(res.det_obb[:, 0]))) if res.det_obb.size else 0},
         "robot_info": robot.describe(),
         "ravs_joint_version": __version__,
+        **({"world": spec.sim.world, "physics": res.physics} if res.physics is not None else {}),
     }

@@ -171,6 +171,25 @@ class Renderer:
         self._lit: dict[tuple[int, int], np.ndarray] = {}
         self._last: tuple[tuple, np.ndarray] | None = None     # the last noise-free image and what it was drawn from
 
+    @property
+    def table_image(self) -> np.ndarray:
+        """The table texture as lit (BGR uint8, side :attr:`texture_px`): the look's gain, tint and
+        gradient baked in. Its pixel ``(j, i)`` (centre) lies at ``origin + (j − c) x + (i − c) y``
+        over :attr:`table_ppm`, ``c = (texture_px − 1) / 2``, ``x, y`` the table axes turned by
+        the look's ``table_angle``."""
+        return self._tex
+
+    @property
+    def table_ppm(self) -> float:
+        """The table texture's pixels per metre."""
+        return self._tex_ppm
+
+    @property
+    def placed(self) -> list[tuple[Sprite, np.ndarray, float, np.ndarray]]:
+        """Every object drawn, the target first: its sprite, its centre (2,) in the table frame
+        (m), its yaw (rad) and its light (3,) BGR factors (the look's tint and gradient there)."""
+        return list(self._objects)
+
     def _lit_level(self, i: int, lv_index: int) -> np.ndarray:
         """Object ``i``'s sprite level ``lv_index`` with its colour premultiplied by the object's
         light and by 255 (BGRA float32, alpha unchanged): computed once per renderer, so a frame
@@ -234,10 +253,10 @@ class Renderer:
         key = (camera, pose.homogeneous.tobytes(), None if twist is None else np.asarray(twist, float).tobytes(),
                None if view is None else np.asarray(view, float).tobytes(), size, hide_target)
         if self.keep_last and self._last is not None and self._last[0] == key:
-            return self._add_noise(self._last[1], rng)
+            return self.add_noise(self._last[1], rng)
         clean = self._draw(camera, pose, twist, view, size, hide_target)
         self._last = (key, clean) if self.keep_last else None
-        return self._add_noise(clean, rng)
+        return self.add_noise(clean, rng)
 
     def _draw(self, camera: Camera, pose: pin.SE3, twist: np.ndarray | None, view: np.ndarray | None,
               size: tuple[int, int] | None, hide_target: bool) -> np.ndarray:
@@ -309,7 +328,7 @@ class Renderer:
             out[y0c:y1c, x0c:x1c] = cv2.convertScaleAbs(bg)     # rounds and saturates to uint8
         return out
 
-    def _add_noise(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    def add_noise(self, img: np.ndarray, rng: np.random.Generator) -> np.ndarray:
         """Gaussian sensor noise: a window of a per-size noise bank at a random offset, added as
         its positive and negative parts with uint8 saturation (two SIMD passes). Always a new
         array: ``img`` may be the kept image of :meth:`render`."""

@@ -19,6 +19,7 @@ from ..errors import ConfigError
 from ..initial import parse_initial
 from ..servo.task import TASK_KEYS
 from .faults import parse_faults
+from .mujoco.model import Physics
 from .spec import SCENES
 
 _ROBOT_KEYS = {"name", "description", "urdf", "mjcf", "ee_frame", "lock", "camera_mount", "home_q", "T_R", "joints",
@@ -116,7 +117,7 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
                    initial: str = "large", index: int = 0, planner: str | None = None, detector: str | None = None,
                    duration: float | None = None, seed: int | None = None, overrides: Sequence[str] = (),
                    faults: Sequence[str] | None = None, default_limits: bool = False,
-                   mjcf: str | None = None) -> dict[str, Any]:
+                   mjcf: str | None = None, world: str | None = None) -> dict[str, Any]:
     """The full configuration of one run, from command-line style arguments (``faults``: the
     ``--fault`` specs, :mod:`.faults`).
 
@@ -147,6 +148,10 @@ def resolve_config(*, robot: str | None = None, urdf: str | None = None, ee_fram
         cfg["detector"]["kind"] = detector
     if duration is not None:
         cfg["sim"]["duration"] = float(duration)
+    if world not in (None, "kinematic") or any(str(o).startswith(("sim.world=", "sim.mujoco.")) for o in overrides):
+        # the world's keys appear only when a world is chosen: the default runs keep their digests
+        cfg["sim"]["world"] = world or "kinematic"
+        cfg["sim"]["mujoco"] = Physics().as_config()
     if seed is not None:
         cfg["run"]["seed"] = int(seed)
     if faults:

@@ -32,7 +32,28 @@ class Tracking(Params):
     dead_ticks: int = param(0, at_least(0))
 
 
-class SimulatedRobot:
+class TickedRobot:
+    """What a simulated driver stepped one controller period per command shares: its clock
+    (``ticks · T_R``), its state (``q``, ``velocity``) and a stop with nothing to release."""
+
+    T_R: float
+    ticks: int
+    q: np.ndarray
+    velocity: np.ndarray
+
+    @property
+    def t(self) -> float:
+        """Time now (s): ``ticks · T_R``."""
+        return self.ticks * self.T_R
+
+    def read_state(self) -> RobotState:
+        return RobotState(self.t, self.q, self.velocity)
+
+    def stop(self) -> None:
+        """Nothing to release: a simulated arm."""
+
+
+class SimulatedRobot(TickedRobot):
     """A kinematic robot driven by joint-velocity commands at ``T_R`` (s).
 
     Attributes:
@@ -55,20 +76,9 @@ class SimulatedRobot:
         self._delay: deque = deque([np.zeros(robot.nv)] * tracking.dead_ticks)
         self._model, self._v_shape = robot.model, (robot.nv,)
 
-    @property
-    def t(self) -> float:
-        """Time now (s): ``ticks · T_R``."""
-        return self.ticks * self.T_R
-
-    def read_state(self) -> RobotState:
-        return RobotState(self.t, self.q, self.velocity)
-
     def send_velocity(self, qd: np.ndarray) -> None:
         """Apply the command ``qd`` (nv,) rad/s for one tick and integrate."""
         self.step(qd)
-
-    def stop(self) -> None:
-        """Nothing to release: a simulated arm."""
 
     def step(self, qd_cmd: np.ndarray) -> None:
         """Apply the command for one tick and integrate."""

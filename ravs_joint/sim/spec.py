@@ -25,9 +25,12 @@ from ..planning import PlannerSpec, ServoParams, cartesian_limits_from_config
 from ..servo.mapping import CartesianLimits
 from ..servo.task import TaskSpec
 from .faults import Faults, Lag, parse_faults
+from .mujoco.model import Physics
 from .robot import Tracking
 
 SCENES = ("normal", "clutter")
+#: The worlds a run can servo in: the kinematic simulator, or MuJoCo's physics and rendering.
+WORLDS = ("kinematic", "mujoco")
 SECTIONS = ("robot", "camera", "task", "scene", "initial", "servo", "planner", "detector", "sim", "run")
 
 
@@ -100,19 +103,30 @@ class SimSpec:
     duration: float
     T_R: float
     tracking: Tracking
+    world: str = "kinematic"
+    mujoco: Physics = Physics()
 
     @classmethod
     def from_config(cls, cfg: Mapping[str, Any], fps: float, where: str = "sim") -> "SimSpec":
         """Check the section against the camera's frame rate ``fps`` (Hz): a controller period
-        ``T_R`` of at least one frame period cannot follow the plans."""
-        check_keys(mapping(cfg, where), {"duration", "T_R", "lag_tau", "dead_ticks"}, where)
+        ``T_R`` of at least one frame period cannot follow the plans. ``world``: :data:`WORLDS`
+        (``kinematic``, the default, or ``mujoco``: :mod:`ravs_joint.sim.mujoco`, its settings
+        under ``mujoco``); the tracking lag and dead time are the kinematic world's."""
+        check_keys(mapping(cfg, where), {"duration", "T_R", "lag_tau", "dead_ticks", "world", "mujoco"}, where)
+        world = cfg.get("world") or "kinematic"
+        if world not in WORLDS:
+            raise ConfigError(f"{where}.world: unknown world {world!r} (known: {', '.join(WORLDS)})")
+        if world != "kinematic" and (cfg.get("lag_tau") or cfg.get("dead_ticks")):
+            raise ConfigError(f"{where}.lag_tau and {where}.dead_ticks are the kinematic world's: in the {world} world "
+                              "the physics sets how the robot follows its commands")
         T_R = positive(cfg.get("T_R"), f"{where}.T_R")
         if T_R * fps >= 1.0:
             raise ConfigError(f"{where}.T_R {T_R:g} s (a {1.0 / T_R:g} Hz controller) must be shorter than the camera's "
                               f"frame period (T_R << T_D): camera.fps {fps:g} Hz is a frame every {1.0 / fps:.3g} s; "
                               f"give a camera.fps well below {1.0 / T_R:g} Hz")
         tracking = Tracking.from_config({k: cfg[k] for k in ("lag_tau", "dead_ticks") if k in cfg}, where)
-        return cls(positive(cfg.get("duration"), f"{where}.duration"), T_R, tracking)
+        return cls(positive(cfg.get("duration"), f"{where}.duration"), T_R, tracking, world,
+                   Physics.from_config(cfg.get("mujoco"), f"{where}.mujoco"))
 
 
 @dataclass(frozen=True)
