@@ -17,6 +17,7 @@ the worst tick) and the render time per frame (ms: median of the runs' medians, 
 Render times are wall time with ``--jobs`` runs sharing the machine.
 
 Usage: python benchmarks/mujoco_world.py --systems ur5e,lrmate,arm7 --out benchmarks/results/mujoco [--jobs 2]
+       [--detectors classical --merge]   (rerun some cells, keeping the other cells' runs)
 """
 
 from __future__ import annotations
@@ -112,22 +113,33 @@ def table(cells_: list[tuple[dict, dict]]) -> str:
 def main() -> None:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--systems", default="ur5e,lrmate,arm7")
+    p.add_argument("--detectors", default="cnn,classical", help="the cells of these detectors only")
+    p.add_argument("--merge", action="store_true", help="keep OUT/rows.json's runs of the cells not run now")
     p.add_argument("--jobs", type=int, default=2)
     p.add_argument("--out", type=Path, required=True)
     a = p.parse_args()
     grid = cells(a.systems.split(","))
-    jobs = [(c, i) for c in grid for i in c["indices"]]
+    wanted = set(a.detectors.split(","))
+    jobs = [(c, i) for c in grid if c["detector"] in wanted for i in c["indices"]]
     a.out.mkdir(parents=True, exist_ok=True)
     t0 = time.perf_counter()
     with ProcessPoolExecutor(a.jobs) as ex:
         rows = list(ex.map(one, jobs))
+    if a.merge and (a.out / "rows.json").is_file():
+        rerun = {(c["system"], c["task"], c["scene"], c["detector"]) for c, _ in jobs}
+        kept = [r for r in json.loads((a.out / "rows.json").read_text())
+                if (r["system"], r["task"], r["scene"], r["detector"]) not in rerun]
+        rows = kept + rows
     done = []
-    for c in grid:
+    order = ("ur5e", "lrmate", "arm7")
+    systems = [x for x in order if x in {r["system"] for r in rows} | set(a.systems.split(","))]
+    for c in cells(systems):
         rs = [r for r in rows if (r["system"], r["task"], r["scene"], r["detector"]) == (c["system"], c["task"], c["scene"], c["detector"])]
-        done.append((c, summary(rs)))
+        if rs:
+            done.append((c, summary(rs)))
     text = table(done)
     print(text)
-    print(f"{len(rows)} runs in {(time.perf_counter() - t0) / 60:.1f} min with {a.jobs} jobs")
+    print(f"{len(jobs)} runs in {(time.perf_counter() - t0) / 60:.1f} min with {a.jobs} jobs")
     (a.out / "rows.json").write_text(json.dumps(rows, indent=1))
     (a.out / "cells.json").write_text(json.dumps([{**{k: v for k, v in c.items() if k != "robot"}, **s} for c, s in done], indent=1))
     (a.out / "table.md").write_text(text + "\n")

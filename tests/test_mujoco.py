@@ -216,3 +216,24 @@ def test_unknown_world_is_one_line(tmp_path, capsys):
     assert main(["servo", "--robot", "ur5e", "--set", "sim.world=gazebo", "--out", str(tmp_path / "x")]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "unknown world 'gazebo'" in err[0] and "kinematic, mujoco" in err[0], err
+
+
+def test_bag_of_a_mujoco_run_is_written_live_and_not_replayed(tmp_path, capsys):
+    out = tmp_path / "b"
+    assert main(["servo", "--world", "mujoco", "--robot", "ur5e", "--detector", "oracle", "--duration", "0.5", "--bag",
+                 "--out", str(out), "--quiet"]) == 0
+    from rosbags.highlevel import AnyReader
+    with AnyReader([out / "run.mcap"]) as reader:
+        topics = {c.topic for c in reader.connections}
+    assert "/joint_states" in topics and any("image" in t for t in topics), topics
+    assert main(["export-bag", str(out), "--out", str(tmp_path / "x.mcap")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "mujoco world cannot be replayed" in err[0], err
+
+
+def test_without_mujoco_the_world_is_refused_in_one_line(tmp_path, capsys, monkeypatch):
+    import sys
+    monkeypatch.setitem(sys.modules, "mujoco", None)          # import mujoco now raises ImportError
+    assert main(["servo", "--world", "mujoco", "--robot", "ur5e", "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "pip install 'ravs-joint[mujoco]'" in err[0], err

@@ -297,3 +297,22 @@ def test_datasets_and_the_torch_free_perception_modules_import_without_torch():
             "ravs_joint.perception.augment, ravs_joint.perception.edges; assert 'torch' not in sys.modules, 'torch imported'")
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300)
     assert p.returncode == 0, p.stderr
+
+
+def test_classical_tells_the_target_from_look_alikes_of_its_aspect_in_clutter():
+    """Clutter where a blue eraser (42 x 18 mm) outshines the DA-15 (41 x 17 mm) on a salmon table,
+    and one with two erasers 7 % shorter: the cold choice refines the rivals and weighs their
+    refined size against the task's at the working distance; each frame after stays on it."""
+    from ravs_joint.sim.frames import SceneFrames
+    from ravs_joint.sim.robot import CameraOnRobot, SimulatedRobot
+    from ravs_joint.sim.run import build_run, resolve_config
+    for index in (5, 10):
+        b = build_run(resolve_config(robot="ur5e", task="dsub", scene="clutter", detector="classical", index=index))
+        w = b.world
+        src = SceneFrames(w.camera, w.scene, CameraOnRobot(SimulatedRobot(w.robot, w.T_R)), w.renderer)
+        assert b.detector.params.size_px == pytest.approx(0.041 * 0.5 * (w.camera.fx + w.camera.fy) / 0.25, rel=1e-6)
+        for _ in range(3):
+            frame = src.grab()
+            obb = b.detector.detect_frame(frame)
+            assert obb is not None and np.hypot(obb.cx - frame.truth.cx, obb.cy - frame.truth.cy) < 1.5, (index, obb)
+            assert abs(obb.w - frame.truth.w) < 1.0

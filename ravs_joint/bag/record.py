@@ -60,7 +60,8 @@ def export_bag(run_dir: str | Path, out: str | Path | None = None) -> tuple[Path
 
     Raises:
         ConfigError: ``run_dir`` holds no run (run.json and trajectory.npz), one this version cannot
-            read, or the ``bag`` extra is missing.
+            read, a run of the MuJoCo world (its joints are the physics', not the commands'
+            integral), or the ``bag`` extra is missing.
     """
     from ..sim.run import build_run
 
@@ -82,6 +83,10 @@ def export_bag(run_dir: str | Path, out: str | Path | None = None) -> tuple[Path
             arrays = {k: z[k] for k in ARRAYS}
     except (OSError, ValueError, KeyError) as exc:
         raise ConfigError(f"{shown_path(d / TRAJECTORY)}: cannot read the run's arrays ({exc})") from None
+    world = (cfg.get("sim") or {}).get("world") or "kinematic"
+    if world != "kinematic":
+        raise ConfigError(f"{shown_path(d)}: a run in the {world} world cannot be replayed kinematically; write its bag "
+                          "while it runs (servo --world mujoco --bag)")
     built = build_run(cfg, render=True)
     images = replay_images(built, arrays["t"], arrays["q"], arrays["qd_cmd"])
     path = Path(out) if out is not None else d / BAG

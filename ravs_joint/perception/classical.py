@@ -6,7 +6,15 @@
    floor), opened and closed; external contours are the candidates.
 3. Choice: each candidate's minimum-area rectangle is scored by its aspect against the task's
    (long/short side) and its size against the previous detection's, and weighted by its distance
-   to the previous detection (consistency), as for the learned detector.
+   to the previous detection (consistency), as for the learned detector. With a shape model the
+   segmentation is also cut at half Otsu's threshold: a loud distractor, or the target's own
+   dark part (a D-sub's pins), must not lift the cut above the rest of the target. With no
+   previous detection (a cold choice) and a shape model, the ``cold_candidates`` best are
+   refined (4., 5.) and weighed by their outline's fit and, when
+   ``size_px`` is given, by their refined long side against it: the task's long side as the
+   camera sees it at the working distance (the servo sets it). The refined size is right to a
+   fraction of a pixel, which tells look-alikes of the same aspect apart (the DA-15 from the 9-
+   and 25-pin D-subs and from erasers 7 % shorter or 2 % longer, the horse from the donkey).
 4. Sub-pixel box: around the chosen candidate, at full resolution, the colour distance (with
    shadows — a pure dimming of the table — suppressed, :func:`.edges.object_distance`) is cut at
    half the object's contrast, where an edge's coverage crosses 1/2, by linear interpolation
@@ -23,7 +31,8 @@
 
 It needs no training and knows the task only by its aspect ratio and, optionally, its outline;
 it fails where the target does not stand out from the table (a brown horse on wood) and cannot
-tell look-alikes of the same aspect apart: the baseline the learned detector is measured against.
+tell look-alikes of the same aspect and size apart: the baseline the learned detector is measured
+against.
 """
 
 from __future__ import annotations
@@ -34,7 +43,7 @@ from typing import Any
 import cv2
 import numpy as np
 
-from ..config import Params, param, positive
+from ..config import Params, at_least, param, positive
 from .edges import iso_crossings, object_distance, robust_extreme
 from .image import ImageDetector
 from .obb import OBB
@@ -48,7 +57,12 @@ class ClassicalParams(Params):
     candidate area as a fraction of the image; ``gate`` consistency scale (previous long sides);
     ``shadow_dev`` channel spread (ratio) below which a dimmed pixel is shadow; ``band`` px of the
     side fits; ``fit_iters`` Gauss-Newton steps of the perspective fit; ``fit_rms`` px, the RMS
-    edge residual above which the fit is not trusted (the box of the extremes is kept)."""
+    edge residual above which the fit is not trusted (the box of the extremes is kept);
+    ``size_px`` the target's expected long side (px) for a choice with no previous detection
+    (None: no size prior), ``size_tol`` its log-ratio tolerance for a refined box (twice that
+    for a segmentation box); ``cold_candidates`` how many candidates a choice with no previous
+    detection refines, fits the shape model to and weighs by their refined size (those scoring
+    at least ``rival`` times the best)."""
 
     SECTION = "detector.classical"
 
@@ -62,6 +76,10 @@ class ClassicalParams(Params):
     band: float = param(1.0, positive)
     fit_iters: float = param(4, positive)
     fit_rms: float = param(1.5, positive)
+    size_px: float | None = param(None, lambda v, where: None if v is None else positive(v, where))
+    size_tol: float = param(0.03, positive)
+    cold_candidates: int = param(3, at_least(1))
+    rival: float = param(0.3, positive)
 
 
 def _box_at(pts: np.ndarray, theta: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -139,14 +157,47 @@ class ClassicalDetector(ImageDetector):
         dist = cv2.absdiff(small, bg).max(axis=2)
         dist = cv2.GaussianBlur(dist, (3, 3), 0)
         otsu, _ = cv2.threshold(dist, 0, 255, cv2.THRESH_BINARY + cv2.THRESH_OTSU)
-        thr = max(float(otsu), self.params.min_contrast)
+        P = self.params
+        thr = max(float(otsu), P.min_contrast)
+        levels = [thr]
+        if self.shape is not None and 0.5 * thr > P.min_contrast:
+            levels.append(0.5 * thr)       # a loud distractor, or a dark part of the target, must not lift the cut above it
+        area_img = small.shape[0] * small.shape[1]
+        scored: list[tuple[float, np.ndarray, float]] = []
+        for level in levels:
+            self._candidates(dist, level, s, area_img, scored)
+        if not scored:
+            return None
+        scored.sort(key=lambda sc: -sc[0])
+        # a cold choice with a shape model refines the close rivals too and weighs how well each
+        # fits the outline: a block of the target's aspect and size is not its outline
+        rivals = scored[:P.cold_candidates] if self._prev is None and self.shape is not None else scored[:1]
+        best, best_score, seen = None, 0.0, []
+        for score, c, level in rivals:
+            if score < P.rival * scored[0][0]:
+                break
+            obb, fit = self._refine(img, bg_small, c, s, level)
+            if obb is None or any(np.hypot(obb.cx - u, obb.cy - v) < 2.0 for u, v in seen):
+                continue                                   # the same object at both levels
+            seen.append((obb.cx, obb.cy))
+            total = score * fit
+            if len(rivals) > 1 and P.size_px is not None:   # the refined box's size is right to a fraction of a px
+                total *= float(np.exp(-(np.log(obb.w / P.size_px) / P.size_tol) ** 2))
+            if total > best_score:
+                best, best_score = obb, total
+        if best is None:
+            return None
+        return OBB.make(best.cx, best.cy, best.w, best.h, best.angle, min(1.0, best_score))
+
+    def _candidates(self, dist: np.ndarray, thr: float, s: float, area_img: float,
+                    out: list[tuple[float, np.ndarray, float]]) -> None:
+        """Append to ``out`` each contour of ``dist > thr`` (segmentation px) scoring at least 0.05,
+        as ``(score, contour, thr)`` (step 3)."""
+        P = self.params
         mask = (dist > thr).astype(np.uint8)
         mask = cv2.morphologyEx(mask, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
         mask = cv2.morphologyEx(mask, cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
         contours, _ = cv2.findContours(mask, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
-        area_img = small.shape[0] * small.shape[1]
-        best, best_score = None, 0.0
-        P = self.params
         for c in contours:
             a = cv2.contourArea(c)
             if not (P.min_area * area_img <= a <= P.max_area * area_img):
@@ -162,15 +213,16 @@ class ClassicalDetector(ImageDetector):
                 d2 = (cx / s - prev.cx) ** 2 + (cy / s - prev.cy) ** 2
                 score *= float(np.exp(-0.5 * d2 / (P.gate * prev.w) ** 2))
                 score *= float(np.exp(-(np.log(max(w, h) / s / prev.w) / 0.3) ** 2))
-            if score > best_score:
-                best, best_score = c, score
-        if best is None or best_score < 0.05:
-            return None
-        obb = self._refine(img, bg_small, best, s, thr)
-        return None if obb is None else OBB.make(obb.cx, obb.cy, obb.w, obb.h, obb.angle, min(1.0, best_score))
+            elif P.size_px is not None:      # the segmentation's box: twice the refined box's tolerance
+                score *= float(np.exp(-(np.log(max(w, h) / s / P.size_px) / (2.0 * P.size_tol)) ** 2))
+            if score >= 0.05:
+                out.append((score, c, thr))
 
-    def _refine(self, img: np.ndarray, bg_small: np.ndarray, contour: np.ndarray, s: float, thr: float) -> OBB | None:
-        """The sub-pixel box around ``contour`` (segmentation px) at full resolution."""
+    def _refine(self, img: np.ndarray, bg_small: np.ndarray, contour: np.ndarray, s: float,
+                thr: float) -> tuple[OBB | None, float]:
+        """The sub-pixel box around ``contour`` (segmentation px) at full resolution, and how well
+        the shape model fits it (``matched · exp(−(rms / fit_rms)²)``; 1 without a model, 0 when
+        the fit is not trusted)."""
         H, W = img.shape[:2]
         x, y, w, h = cv2.boundingRect(contour)
         m = 0.25 * max(w, h) + 3
@@ -186,20 +238,25 @@ class ClassicalDetector(ImageDetector):
         dist = object_distance(roi, bg, P.shadow_dev)
         core = dist > thr
         if core.sum() < 10:
-            return None
-        level = max(0.5 * float(np.median(dist[core])), 0.5 * thr)
+            return None, 0.0
+        # half the contrast of the object's rim (its outer 3 px), where its outline is: not of its
+        # whole area, whose darker inside (a D-sub's pins) would lift the cut off a faint rim
+        rim = core & ~cv2.erode(core.astype(np.uint8), np.ones((7, 7), np.uint8)).astype(bool)
+        level = max(0.5 * float(np.median(dist[rim if rim.sum() >= 10 else core])), 0.5 * thr)
         mask = cv2.morphologyEx((dist > level).astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8))
         n, lab, stats, _ = cv2.connectedComponentsWithStats(mask)
         if n < 2:
-            return None
+            return None, 0.0
         k = 1 + int(np.argmax(stats[1:, cv2.CC_STAT_AREA]))
         keep = cv2.dilate((lab == k).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
         pts = iso_crossings(dist, level, keep) + np.array([x0, y0], float)
         if len(pts) < 5:
-            return None
+            return None, 0.0
         hull = cv2.convexHull(pts.astype(np.float32)).reshape(-1, 2).astype(float)
         box = box_at_angle(pts, aspect_box(hull, P.aspect).angle, P.band)
         if self.shape is None:
-            return box
+            return box, 1.0
         fit = fit_shape(self.shape, pts, box, int(P.fit_iters))
-        return box_of(fit.H, self.shape.aspect) if fit.rms <= P.fit_rms and fit.matched > 0.5 else box
+        if fit.rms <= P.fit_rms and fit.matched > 0.5:
+            return box_of(fit.H, self.shape.aspect), float(fit.matched * np.exp(-(fit.rms / P.fit_rms) ** 2))
+        return box, 0.0

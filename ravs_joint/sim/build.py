@@ -97,7 +97,10 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     if scene.truth_obb(home, camera) is None:
         raise ConfigError(f"initial error {ini.dx_mm:.1f},{ini.dy_mm:.1f} mm puts the object outside the {camera.name} image")
     det = spec.detector
-    detector = faulty_detector(load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **det.settings),
+    settings = dict(det.settings)
+    if det.kind == "classical" and settings.get("size_px") is None:      # the target's long side at home (px)
+        settings["size_px"] = task.object_size[0] * 0.5 * (camera.fx + camera.fy) / spec.working_distance
+    detector = faulty_detector(load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **settings),
                                spec.faults, camera, spec.seed)
     images = detector.needs_image or render
     physics, look = None, None

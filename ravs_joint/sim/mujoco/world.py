@@ -88,12 +88,16 @@ class MujocoWorld:
                 "gl": os.environ.get("MUJOCO_GL", "")}
 
 
-def _import_mujoco() -> Any:
+def require_mujoco() -> None:
+    """Refuse in one line when MuJoCo is not installed.
+
+    Raises:
+        ConfigError: ``--world mujoco needs MuJoCo (...): pip install 'ravs-joint[mujoco]'``.
+    """
     try:
-        import mujoco
+        import mujoco  # noqa: F401
     except ImportError as exc:
         raise ConfigError(f"--world mujoco needs MuJoCo ({exc}): pip install 'ravs-joint[mujoco]'") from None
-    return mujoco
 
 
 def build_world(robot: RobotModel, scene: Scene, look: Renderer, camera: Camera, working_distance: float,
@@ -106,7 +110,7 @@ def build_world(robot: RobotModel, scene: Scene, look: Renderer, camera: Camera,
         ConfigError: MuJoCo is missing or cannot load the robot, or its kinematics disagree with
             the robot model's.
     """
-    mujoco = _import_mujoco()
+    require_mujoco()
     rs = robot_spec(robot, lock)
     spec = rs.spec
     substeps = configure(spec, robot, physics, T_R)
