@@ -199,6 +199,19 @@ def test_run_driver_mujoco_in_real_time(tmp_path):
     assert r["final_error"]["px"] < 1.0          # from 70 mm (about 140 px) away: MuJoCo's arm reached the target
 
 
+def test_run_on_mujocos_physics_and_mujocos_camera_in_real_time(tmp_path, capsys):
+    """All OpenGL on the source's own thread: made before the clock starts, freed at the end."""
+    assert main(["run", "--driver", "mujoco", "--camera-source", "mujoco", "--robot", "ur5e", "--detector", "cnn",
+                 "--duration", "3.5", "--out", str(tmp_path / "rt"), "--quiet"]) == 0
+    r = json.loads((tmp_path / "rt" / "run.json").read_text())
+    assert r["realtime_loop"]["camera_source"] == "mujoco" and max(r["limit_ratios"].values()) <= 1 + 1e-6
+    assert r["ended"] == "completed" and r["final_error"]["px"] < 1.0, (r["ended"], r["final_error"])
+    assert main(["run", "--driver", "sim", "--camera-source", "mujoco", "--robot", "ur5e", "--detector", "cnn",
+                 "--out", str(tmp_path / "x")]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "needs --driver mujoco" in err[0], err
+
+
 @pytest.mark.parametrize("extra, says", [
     (["--fault", "dropout:1:0.5"], "faults are injected in the kinematic world only"),
     (["--set", "sim.lag_tau=0.01"], "are the kinematic world's"),

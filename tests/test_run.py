@@ -128,7 +128,8 @@ def test_registry_parses_and_refuses_in_one_line(tmp_path, capsys, monkeypatch):
     # ur, realsense, basler and mujoco are (tests/test_ur_driver.py, tests/test_sources_sdk.py and
     # tests/test_mujoco.py run them through run)
     for text, reg, opt in (("ur:10.0.0.2", DRIVERS, "--driver"), ("realsense", SOURCES, "--camera-source"),
-                           ("basler:4010", SOURCES, "--camera-source"), ("mujoco", DRIVERS, "--driver")):
+                           ("basler:4010", SOURCES, "--camera-source"), ("mujoco", DRIVERS, "--driver"),
+                           ("mujoco", SOURCES, "--camera-source")):
         assert callable(factory_of(parse_choice(text, reg, opt), reg, opt))     # in this build (the SDKs load lazily)
     assert not (tmp_path / "x").exists()
     assert main(["run", "--robot", "ur5e", "--camera-source", f"replay:{tmp_path}", "--out", str(tmp_path / "x")]) == 2

@@ -2,7 +2,7 @@
 
 A choice is ``KIND`` or ``KIND:ARG`` (split at the first colon: a replay path may hold more):
 ``--driver sim | mujoco | ur:HOST``, ``--camera-source render | replay:PATH | realsense[:SERIAL]
-| basler[:SERIAL]``. Each kind is an :class:`Entry` of :data:`DRIVERS` or :data:`SOURCES`: whether
+| basler[:SERIAL] | mujoco``. Each kind is an :class:`Entry` of :data:`DRIVERS` or :data:`SOURCES`: whether
 it takes an argument, and its factory as ``"module:function"``, imported only when the kind is
 chosen. A kind whose module or function is not there, or whose module cannot be imported (its
 SDK not installed), is refused in one line, "not available in this build", before anything is
@@ -64,6 +64,8 @@ SOURCES: dict[str, Entry] = {
                        "an Intel RealSense colour stream (pyrealsense2)"),
     "basler": Entry("ravs_joint.sources.basler:realtime_source", OPTIONAL_ARG, "SERIAL",
                     "a Basler camera (pypylon)"),
+    "mujoco": Entry("ravs_joint.sim.mujoco.realtime:realtime_source",
+                    help="MuJoCo renders the wrist camera of --driver mujoco"),
 }
 
 

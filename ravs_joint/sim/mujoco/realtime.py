@@ -24,6 +24,8 @@ class RealtimeMujocoRobot(RealtimeSimRobot):
     Args:
         world: the compiled :class:`~.world.MujocoWorld`.
         clock: the run's clock (``now()`` in s).
+        look: the scene's renderer the world's textures came from (its sensor noise, for
+            ``--camera-source mujoco``).
 
     Attributes:
         q, angles, velocity: MuJoCo's configuration (nq,), joint values (nv,) and velocities (nv,)
@@ -31,9 +33,10 @@ class RealtimeMujocoRobot(RealtimeSimRobot):
         stopped: :meth:`stop` was called (the actuators then brake the joints to rest).
     """
 
-    def __init__(self, world: Any, clock: Any) -> None:
+    def __init__(self, world: Any, clock: Any, look: Any = None) -> None:
         import mujoco
         super().__init__(world.robot, world.T_R, clock)
+        self.look = look
         self._step = mujoco.mj_step
         self.world = world
         self.model, self.data = world.model, world.new_data()
@@ -60,14 +63,93 @@ class RealtimeMujocoRobot(RealtimeSimRobot):
     def _command(self, qd: np.ndarray) -> None:
         self.data.ctrl[self.world.actuators] = qd
 
+    def qpos_now(self) -> tuple[float, np.ndarray]:
+        """Time (s) and MuJoCo's whole ``qpos`` now (the physics stepped up to the clock first)."""
+        with self._lock:
+            self._advance()
+            return self.t, self.data.qpos.copy()
+
+
+class LiveMujocoFrames:
+    """``--camera-source mujoco``: MuJoCo's rendering of the wrist camera of ``--driver mujoco``,
+    a frame every ``camera.T_D`` on the run's clock, captured at the physics' time when the
+    configuration was read; the ground truth from MuJoCo's camera pose (:class:`~.frames.MujocoFrames`).
+
+    An offscreen OpenGL context is current on the thread that made it and can be freed only
+    there, so every OpenGL call (making it, rendering, freeing it) runs on one thread of this
+    source's own; :meth:`grab` (on the frame thread) waits for it.
+    """
+
+    def __init__(self, camera: Any, scene: Any, driver: RealtimeMujocoRobot, look: Any, noise: bool) -> None:
+        from concurrent.futures import ThreadPoolExecutor
+        self.camera = camera
+        self.model, self.world = driver.model, driver.world       # what MujocoFrames reads of a driver
+        self._driver = driver
+        self._gl = ThreadPoolExecutor(1, thread_name_prefix="mujoco-gl")
+        self._frames: Any = None
+        self._make = (scene, look, noise)
+        self._qpos: np.ndarray | None = driver.world.home_qpos.copy()
+        self._index = 0
+        self._gl.submit(self._render).result()   # the context made and the textures uploaded before the clock starts
+
+    def next_capture(self) -> float:
+        return self._index * self.camera.T_D
+
+    def skip(self) -> None:
+        self._index += 1
+
+    def qpos_at(self, t: float) -> np.ndarray | None:
+        """The configuration read for the frame being grabbed (whatever ``t``)."""
+        return self._qpos
+
+    def _render(self) -> Any:
+        from .frames import MujocoFrames
+        if self._frames is None:
+            scene, look, noise = self._make
+            self._frames = MujocoFrames(self.camera, scene, self, look, noise)
+        return self._frames.grab()
+
+    def grab(self) -> Any:
+        from dataclasses import replace
+        t_read, self._qpos = self._driver.qpos_now()
+        frame = self._gl.submit(self._render).result()
+        self._index += 1
+        return replace(frame, t_capture=t_read)
+
+    def report(self) -> dict[str, Any]:
+        """The render times (:meth:`.frames.MujocoFrames.report`)."""
+        return {} if self._frames is None else self._frames.report()
+
+    def close(self) -> None:
+        """Free the OpenGL context on its own thread and end that thread."""
+        if self._frames is not None:
+            self._gl.submit(self._frames.close).result()
+        self._gl.shutdown()
+
 
 def realtime_driver(arg: str | None, *, built: Any, clock: Any) -> RealtimeMujocoRobot:
     """``--driver mujoco``: the run's robot in MuJoCo (its scene placed as the run's), at home,
-    on ``clock``; settings from ``sim.mujoco``. Its images come from ``--camera-source``."""
+    on ``clock``; settings from ``sim.mujoco``. Its images come from ``--camera-source``
+    (``mujoco``: MuJoCo's rendering, :func:`realtime_source`)."""
     from ..build import scene_renderer
     from .world import build_world
     spec, robot, scene = built.spec, built.robot, built.world.scene
     look = built.world.renderer or scene_renderer(spec, scene, robot.camera_pose(robot.home_q))
     world = build_world(robot, scene, look, spec.camera, spec.working_distance, spec.sim.T_R, spec.sim.mujoco,
-                        spec.robot.config.get("lock") or {}, render=False)
-    return RealtimeMujocoRobot(world, clock)
+                        spec.robot.config.get("lock") or {}, render=True)
+    return RealtimeMujocoRobot(world, clock, look)
+
+
+def realtime_source(arg: str | None, *, built: Any, clock: Any, driver: Any) -> LiveMujocoFrames:
+    """``--camera-source mujoco``: MuJoCo renders the wrist camera of ``--driver mujoco`` (the
+    images of the run's scene and look; sensor noise as ``sim.mujoco.noise``).
+
+    Raises:
+        ConfigError: the driver is not ``mujoco``.
+    """
+    from ...errors import ConfigError
+    if not isinstance(driver, RealtimeMujocoRobot):
+        raise ConfigError("--camera-source mujoco renders MuJoCo's arm: it needs --driver mujoco")
+    spec = built.spec
+    return LiveMujocoFrames(spec.camera, built.world.scene, driver, driver.look if built.detector.needs_image else None,
+                            spec.sim.mujoco.noise)
