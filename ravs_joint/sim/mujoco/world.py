@@ -11,7 +11,7 @@ ground truth of one would not be the other's.
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import numpy as np
@@ -44,6 +44,8 @@ class MujocoWorld:
         physics: the ``sim.mujoco`` settings.
         render: frames carry MuJoCo's images (False for a detector that needs none).
         dropped: mesh files left out of the model.
+        kinematics_error: the largest distance (m) and angle (rad) of MuJoCo's camera pose from
+            the robot model's over the configurations checked (:func:`kinematics_error`).
     """
 
     robot: RobotModel
@@ -61,7 +63,6 @@ class MujocoWorld:
     render: bool = True
     dropped: tuple[str, ...] = ()
     kinematics_error: tuple[float, float] = (0.0, 0.0)
-    _parts: list = field(default_factory=list, repr=False)
 
     def start(self, scene: Scene, camera: Camera, look: Renderer) -> tuple[Any, Any]:
         """A fresh robot at home and its camera's frames (images when :attr:`render`)."""
