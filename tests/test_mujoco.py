@@ -67,6 +67,9 @@ def test_every_kind_of_robot_loads_with_the_robot_models_kinematics(name):
         assert m.jnt_actgravcomp[j] == 1
         if np.isfinite(w.effort[i]):
             assert m.jnt_actfrclimited[j] and np.allclose(m.jnt_actfrcrange[j], [-w.effort[i], w.effort[i]])
+    # only the scene's geoms are in the group the wrist camera renders, never a link's
+    scene = {m.geom(n).id for n in ("table", "target")}
+    assert all((m.geom_group[g] == 0) == (g in scene) for g in range(m.ngeom))
     # every joint's gain is its own inertia at home over tau: a light wrist gets a small one
     assert np.all(w.kv > 0) and w.kv[-1] < 0.1 * w.kv[1]
 

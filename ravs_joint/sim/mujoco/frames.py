@@ -44,6 +44,9 @@ class MujocoFrames:
         self.data = mujoco.MjData(self.model)
         self.cam_id = int(driver.world.camera_id)
         self._renderer = None
+        self._option = mujoco.MjvOption()
+        self._option.geomgroup[:] = 0
+        self._option.geomgroup[0] = 1           # the scene only: not the robot's own links (.model.ROBOT_GROUP)
         if look is not None:
             self._renderer = offscreen(self.model, camera.height, camera.width)
         self._rng = np.random.default_rng(0 if look is None else look.seed + 3)
@@ -80,7 +83,7 @@ class MujocoFrames:
                 clean = self._last[1]
             else:
                 t0 = time.perf_counter()
-                self._renderer.update_scene(self.data, camera=self.cam_id)
+                self._renderer.update_scene(self.data, camera=self.cam_id, scene_option=self._option)
                 clean = np.ascontiguousarray(self._renderer.render()[:, :, ::-1])
                 self.render_seconds.append(time.perf_counter() - t0)
                 self._last = (key, clean)

@@ -26,7 +26,8 @@ an ``mujoco.MjSpec``:
 * **Locked joints** (``lock`` of the robot config) are held at their positions by a joint
   equality constraint.
 
-Contacts are off (the arm hovers over the table; nothing is grasped). Units: SI, radians.
+Contacts are off (the arm hovers over the table; nothing is grasped). The robot's geoms are put
+in group :data:`ROBOT_GROUP`, which the wrist camera does not render. Units: SI, radians.
 """
 
 from __future__ import annotations
@@ -48,6 +49,10 @@ from ...robot.mjcf import is_mjcf
 
 #: Mesh files MuJoCo reads.
 MESH_SUFFIXES = (".stl", ".obj", ".msh")
+#: The geom group of the robot's links; the scene's geoms are group 0, the only one the wrist
+#: camera renders (the camera frame may lie inside a link's mesh, and the kinematic world's
+#: camera sees no link either).
+ROBOT_GROUP = 3
 
 
 @dataclass(frozen=True)
@@ -213,6 +218,8 @@ def configure(spec: Any, robot: RobotModel, physics: Physics, T_R: float) -> int
     for body in spec.bodies:
         if body.name != "world":
             body.gravcomp = 1.0
+    for geom in spec.geoms:          # the robot's own geometry: out of the wrist camera's view (:data:`ROBOT_GROUP`)
+        geom.group = ROBOT_GROUP
     return substeps
 
 
