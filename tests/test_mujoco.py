@@ -155,10 +155,11 @@ def test_torque_limit_bounds_the_actuators():
 def test_mujoco_image_is_the_scenes_image_to_a_tenth_of_a_pixel():
     b = mujoco_built(task="dsub", scene="clutter", detector="cnn", overrides=["sim.mujoco.noise=false"])
     w, spec = b.world, b.spec
-    drv, frames = w.physics.start(w.scene, spec.camera, w.look)
+    drv, frames = w.physics.start()
     frame = frames.grab()
     home = b.robot.camera_pose(b.robot.home_q)
-    flat = dataclasses.replace(w.look, look=dataclasses.replace(w.look.look, shadow=0.0, noise=0.0))   # MuJoCo casts no shadow
+    look = w.physics.look
+    flat = dataclasses.replace(look, look=dataclasses.replace(look.look, shadow=0.0, noise=0.0))   # MuJoCo casts no shadow
     ref = flat.render(spec.camera, home)
     assert np.allclose(frame.truth.as_array(), w.scene.truth_obb(home, spec.camera).as_array(), atol=1e-9)   # MuJoCo's pose
     cx, cy = int(frame.truth.cx), int(frame.truth.cy)            # the target's neighbourhood: where the precision counts

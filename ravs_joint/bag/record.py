@@ -6,31 +6,26 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any, Iterable, Mapping, Sequence
+from typing import Any, Iterable, Sequence
 
 import numpy as np
 
 from ..config import shown_path
 from ..errors import ConfigError
 from ..sim.build import Built
-from ..sim.loop import LoopResult
+from ..sim.loop import TRAJECTORY_ARRAYS, LoopResult, Trajectory
 from ..sim.outputs import BAG, RUN_JSON, TRAJECTORY
 from ..sim.spec import SECTIONS
 from .images import JpegFrames, replay_images
 from .description import robot_description
 from .write import BagRun, require_rosbags, write_bag
 
-#: trajectory.npz's arrays the bag is made of.
-ARRAYS = ("t", "q", "qd_cmd", "twist_cmd", "err", "det_t", "det_obb")
-
-
-def bag_run(built: Built, arrays: Mapping[str, np.ndarray], events: Sequence[dict[str, Any]],
+def bag_run(built: Built, trajectory: Trajectory, events: Sequence[dict[str, Any]],
             images: Iterable[tuple[float, bytes]]) -> BagRun:
-    """The :class:`~.write.BagRun` of the run ``built`` with its records ``arrays`` (:data:`ARRAYS`)."""
+    """The :class:`~.write.BagRun` of the run ``built`` with its records ``trajectory``."""
     w = built.world
-    return BagRun(built.robot, w.camera, w.scene, built.spec.detector.latency,
-                  *(np.asarray(arrays[k]) for k in ARRAYS), events=list(events), images=images,
-                  urdf=robot_description(built.robot.urdf_path))
+    return BagRun(built.robot, w.camera, w.scene, built.spec.detector.latency, trajectory, events=list(events),
+                  images=images, urdf=robot_description(built.robot.urdf_path))
 
 
 class BagSink:
@@ -46,9 +41,7 @@ class BagSink:
         self.counts: dict[str, int] = {}
 
     def write(self, out: Path, built: Built, res: LoopResult) -> None:
-        arrays = {"t": res.t, "q": res.q, "qd_cmd": res.qd_cmd, "twist_cmd": res.twist_cmd, "err": res.err,
-                  "det_t": res.det_t, "det_obb": res.det_obb}
-        self.counts = write_bag(Path(out) / BAG, bag_run(built, arrays, res.events.events, self._frames.images()))
+        self.counts = write_bag(Path(out) / BAG, bag_run(built, res, res.events.events, self._frames.images()))
 
 
 def export_bag(run_dir: str | Path, out: str | Path | None = None) -> tuple[Path, dict[str, int]]:
@@ -78,18 +71,18 @@ def export_bag(run_dir: str | Path, out: str | Path | None = None) -> tuple[Path
         cfg = {k: doc[k] for k in SECTIONS}
     except (ValueError, KeyError, TypeError) as exc:
         raise ConfigError(f"{shown_path(d / RUN_JSON)}: not a run's run.json ({type(exc).__name__}: {exc})") from None
-    try:
-        with np.load(d / TRAJECTORY, allow_pickle=False) as z:
-            arrays = {k: z[k] for k in ARRAYS}
-    except (OSError, ValueError, KeyError) as exc:
-        raise ConfigError(f"{shown_path(d / TRAJECTORY)}: cannot read the run's arrays ({exc})") from None
     world = (cfg.get("sim") or {}).get("world") or "kinematic"
     if world != "kinematic":
         raise ConfigError(f"{shown_path(d)}: a run in the {world} world cannot be replayed kinematically; write its bag "
                           "while it runs (servo --world mujoco --bag)")
+    try:
+        with np.load(d / TRAJECTORY, allow_pickle=False) as z:
+            trajectory = Trajectory(**{k: np.asarray(z[k]) for k in TRAJECTORY_ARRAYS})
+    except (OSError, ValueError, KeyError) as exc:
+        raise ConfigError(f"{shown_path(d / TRAJECTORY)}: cannot read the run's arrays ({exc})") from None
     built = build_run(cfg, render=True)
-    images = replay_images(built, arrays["t"], arrays["q"], arrays["qd_cmd"])
+    images = replay_images(built, trajectory.t, trajectory.q, trajectory.qd_cmd)
     path = Path(out) if out is not None else d / BAG
     path.parent.mkdir(parents=True, exist_ok=True)
-    counts = write_bag(path, bag_run(built, arrays, doc.get("events", []), images))
+    counts = write_bag(path, bag_run(built, trajectory, doc.get("events", []), images))
     return path, counts

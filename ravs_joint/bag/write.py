@@ -23,6 +23,7 @@ from ..camera import Camera
 from ..errors import ConfigError
 from ..perception.obb import OBB
 from ..robot import RobotModel
+from ..sim.loop import Trajectory
 from ..sim.scene import Scene
 from .messages import DISTRO, Messages, stamp_ns
 from .tree import CAMERA, WORLD, RobotTree, scene_frames
@@ -74,9 +75,8 @@ class BagRun:
         camera: the camera model (CameraInfo).
         scene: the table and the object (``/tf_static``).
         latency: the detector's capture-to-landing time (s): a detection is logged when it landed.
-        t, q, qd_cmd, twist_cmd, err: ``trajectory.npz``'s per-tick arrays (K,), (K, nv), (K, nv),
-            (K, 6), (K, 4).
-        det_t, det_obb: its detections (D,), (D, 6), NaN rows for the lost ones.
+        trajectory: the run's records (``trajectory.npz``'s arrays: a live run's
+            :class:`~ravs_joint.sim.loop.LoopResult` is one).
         events: run.json's status events.
         images: ``(t_capture, jpeg bytes)`` in capture order.
         urdf: the robot description's text (None: no ``/robot_description``, e.g. an MJCF robot).
@@ -86,13 +86,7 @@ class BagRun:
     camera: Camera
     scene: Scene
     latency: float
-    t: np.ndarray
-    q: np.ndarray
-    qd_cmd: np.ndarray
-    twist_cmd: np.ndarray
-    err: np.ndarray
-    det_t: np.ndarray
-    det_obb: np.ndarray
+    trajectory: Trajectory
     events: Sequence[dict[str, Any]]
     images: Iterable[tuple[float, bytes]]
     urdf: str | None
@@ -112,34 +106,34 @@ def _messages(run: BagRun, msgs: Messages) -> list[tuple[int, str, memoryview]]:
     if run.urdf is not None:
         add(t0, "/robot_description", msgs.string(run.urdf))
     tree = RobotTree(run.robot)
-    robot = run.robot
-    q0 = robot.q_from_angles(run.q[0]) if run.q.shape[0] else robot.home_q
+    robot, tr = run.robot, run.trajectory
+    q0 = robot.q_from_angles(tr.q[0]) if tr.q.shape[0] else robot.home_q
     fixed = [(e.parent, e.child, M) for e, M in zip(tree.fixed, tree.transforms(q0, tree.fixed)) if e.child != WORLD]
     add(t0, "/tf_static", msgs.tf(t0, fixed + scene_frames(run.scene)))
     names = list(robot.limits.names)
     moving = (*tree.moving, tree.camera)
     pairs = [(e.parent, e.child) for e in moving]
-    poses = tree.poses(np.array([robot.q_from_angles(a) for a in run.q]).reshape(-1, robot.nq), moving)
-    for k in range(run.t.shape[0]):
-        ns = stamp_ns(float(run.t[k]))
+    poses = tree.poses(np.array([robot.q_from_angles(a) for a in tr.q]).reshape(-1, robot.nq), moving)
+    for k in range(tr.t.shape[0]):
+        ns = stamp_ns(float(tr.t[k]))
         add(ns, "/tf", msgs.tf_rows(ns, pairs, poses[k]))
-        add(ns, "/joint_states", msgs.joint_state(ns, names, run.q[k], run.qd_cmd[k]))
-        add(ns, "/joint_command", msgs.float_array(run.qd_cmd[k], "velocity:" + ",".join(names)))
-        add(ns, "/servo/twist", msgs.twist(ns, CAMERA, run.twist_cmd[k]))
-        dx, dy, dphi, px = (float(x) for x in run.err[k])
+        add(ns, "/joint_states", msgs.joint_state(ns, names, tr.q[k], tr.qd_cmd[k]))
+        add(ns, "/joint_command", msgs.float_array(tr.qd_cmd[k], "velocity:" + ",".join(names)))
+        add(ns, "/servo/twist", msgs.twist(ns, CAMERA, tr.twist_cmd[k]))
+        dx, dy, dphi, px = (float(x) for x in tr.err[k])
         add(ns, "/servo/error", msgs.float_array(np.array([dx * 1e3, dy * 1e3, np.degrees(dphi), px]), ERROR_LABEL))
         add(ns, "/servo/error_mm", msgs.float64(np.hypot(dx, dy) * 1e3))
         add(ns, "/servo/error_deg", msgs.float64(np.degrees(dphi)))
     for ev in run.events:
         add(stamp_ns(float(ev["t"])), "/servo/status", msgs.status(ev, robot.name))
-    t_end = float(run.t[-1]) if run.t.shape[0] else -1.0
+    t_end = float(tr.t[-1]) if tr.t.shape[0] else -1.0
     for t_c, data in run.images:
         if t_c > t_end + 1e-9:          # grabbed at a tick that an exception or a signal left unrecorded
             continue
         ns = stamp_ns(t_c)
         add(ns, "/camera/image/compressed", msgs.compressed_image(ns, CAMERA, data))
         add(ns, "/camera/camera_info", msgs.camera_info(ns, CAMERA, run.camera))
-    for t_c, row in zip(run.det_t, run.det_obb):
+    for t_c, row in zip(tr.det_t, tr.det_obb):
         stamp, landed = stamp_ns(float(t_c)), stamp_ns(float(t_c) + run.latency)
         corners = None if not np.all(np.isfinite(row[:5])) else OBB.make(*row[:5]).corners()
         if corners is not None:

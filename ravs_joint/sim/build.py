@@ -15,6 +15,7 @@ from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
+import pinocchio as pin
 
 from ..core import ImageTarget, LoopTiming, ServoCore
 from ..core.gate import DetectionGate, TaskView
@@ -103,9 +104,7 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     detector = faulty_detector(load_detector(det.kind, task=task, weights=det.weights, seed=spec.seed, **settings),
                                spec.faults, camera, spec.seed)
     images = detector.needs_image or render
-    physics, look = None, None
-    if spec.sim.world == "mujoco":
-        physics, look = mujoco_world(spec, robot, scene, home, images)
+    physics = mujoco_world(spec, robot, scene, home, images) if spec.sim.world == "mujoco" else None
     renderer = scene_renderer(spec, scene, home) if images and physics is None else None
     goal = ImageGoal(camera.fx, camera.fy, camera.cx, camera.cy, spec.working_distance, tuple(target_px),
                      task.phi_target, task.symmetry_period)
@@ -117,12 +116,12 @@ def build(spec: RunSpec, robot: RobotModel | None = None, render: bool = False) 
     if spec.faults:
         timeline = SceneTimeline.of(scene, renderer, spec.faults.of(Jump), camera, spec.working_distance, spec.sim.T_R)
         hooks = FaultHooks(spec.faults, timeline, spec.seed)
-    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer, hooks, physics, look)
+    world = World(robot, camera, scene, spec.sim.T_R, spec.sim.tracking, renderer, hooks, physics)
     return Built(spec, robot, world, core, detector, LoopTiming(spec.sim.duration, det.latency))
 
 
-def mujoco_world(spec: RunSpec, robot: RobotModel, scene: Scene, home, images: bool):
-    """The run's MuJoCo world (:mod:`.mujoco`) and the look it takes its textures from.
+def mujoco_world(spec: RunSpec, robot: RobotModel, scene: Scene, home: pin.SE3, images: bool) -> Any:
+    """The run's MuJoCo world (:mod:`.mujoco`), textured from the run's look (:func:`scene_renderer`).
 
     Raises:
         ConfigError: faults are asked for (they are the kinematic world's), or MuJoCo cannot
@@ -131,9 +130,8 @@ def mujoco_world(spec: RunSpec, robot: RobotModel, scene: Scene, home, images: b
     if spec.faults:
         raise ConfigError("--fault: faults are injected in the kinematic world only (drop --world mujoco)")
     from .mujoco.world import build_world
-    look = scene_renderer(spec, scene, home)
-    return build_world(robot, scene, look, spec.camera, spec.working_distance, spec.sim.T_R, spec.sim.mujoco,
-                       spec.robot.config.get("lock") or {}, images), look
+    return build_world(robot, scene, scene_renderer(spec, scene, home), spec.camera, spec.working_distance,
+                       spec.sim.T_R, spec.sim.mujoco, spec.robot.config.get("lock") or {}, images)
 
 
 def fault_start(spec: RunSpec, robot: RobotModel) -> RobotModel:

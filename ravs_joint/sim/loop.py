@@ -9,7 +9,7 @@ from which the ground-truth errors are computed at the end.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from typing import Any, Callable
 
 import numpy as np
@@ -43,7 +43,6 @@ class World:
             judge the errors against the object's pose over time; None without faults.
         physics: the :class:`~ravs_joint.sim.mujoco.world.MujocoWorld` when the run is in MuJoCo
             (its robot and camera replace the kinematic ones), else None.
-        look: the scene's renderer the MuJoCo world took its textures from (its sensor noise).
     """
 
     robot: RobotModel
@@ -54,12 +53,11 @@ class World:
     renderer: Renderer | None = None
     faults: FaultHooks | None = None
     physics: Any = None
-    look: Renderer | None = None
 
 
 @dataclass
-class LoopResult:
-    """Per-tick and per-detection records of one run.
+class Trajectory:
+    """A run's per-tick and per-detection records, the arrays trajectory.npz holds (besides the limits).
 
     Attributes:
         t: tick times (K,), s.
@@ -69,10 +67,6 @@ class LoopResult:
         err: ground-truth error per tick (K, 4): dx (m), dy (m), dφ (rad), pixel distance.
         det_t: capture times of the detections used (D,), s.
         det_obb: their boxes (D, 6) ``cx, cy, w, h, angle, score``, NaN when lost.
-        events: the core's status events.
-        detector_seconds: wall time of each detection (F,), s.
-        replans: number of re-plans.
-        physics: the MuJoCo world's report (tracking errors, render times), None in the kinematic one.
     """
 
     t: np.ndarray
@@ -82,6 +76,23 @@ class LoopResult:
     err: np.ndarray
     det_t: np.ndarray
     det_obb: np.ndarray
+
+
+#: The names of :class:`Trajectory`'s arrays, as trajectory.npz names them.
+TRAJECTORY_ARRAYS = tuple(f.name for f in fields(Trajectory))
+
+
+@dataclass
+class LoopResult(Trajectory):
+    """The records of one run (:class:`Trajectory`) and what else the loop saw.
+
+    Attributes:
+        events: the core's status events.
+        detector_seconds: wall time of each detection (F,), s.
+        replans: number of re-plans.
+        physics: the MuJoCo world's report (tracking errors, render times), None in the kinematic one.
+    """
+
     events: EventLog
     detector_seconds: np.ndarray
     replans: int
@@ -145,7 +156,7 @@ def simulate(world: World, core: ServoCore, detector: Detector, timing: LoopTimi
     """
     frames = None
     if world.physics is not None:
-        sim, frames = world.physics.start(world.scene, world.camera, world.look)
+        sim, frames = world.physics.start()
     else:
         sim = SimulatedRobot(world.robot, world.T_R, world.tracking)
     if source is None:

@@ -16,7 +16,7 @@ import numpy as np
 
 from ..outdir import replacing
 from .build import Built
-from .loop import LoopResult
+from .loop import TRAJECTORY_ARRAYS, LoopResult
 from .spec import config_digest, json_default
 
 #: The file names a run writes into its folder (``servo --video`` writes ``VIDEO``, ``servo --bag``
@@ -84,6 +84,6 @@ def write_outputs(out: Path, built: Built, res: LoopResult, summary: dict[str, A
     lim = built.robot.limits
     with replacing(out / TRAJECTORY) as tmp:
         np.savez_compressed(
-            tmp, t=res.t, q=res.q, qd_cmd=res.qd_cmd, joint_names=np.array(lim.names, dtype=str),
+            tmp, **{k: getattr(res, k) for k in TRAJECTORY_ARRAYS}, joint_names=np.array(lim.names, dtype=str),
             qd_max=lim.velocity, qdd_max=lim.acceleration, qddd_max=lim.jerk, q_lo=lim.lower, q_hi=lim.upper,
-            T_R=np.array(built.spec.sim.T_R), err=res.err, det_t=res.det_t, det_obb=res.det_obb, twist_cmd=res.twist_cmd)
+            T_R=np.array(built.spec.sim.T_R))

@@ -223,13 +223,12 @@ def configure(spec: Any, robot: RobotModel, physics: Physics, T_R: float) -> int
     return substeps
 
 
-def add_actuators(spec: Any, robot: RobotModel, physics: Physics, home_qpos: np.ndarray, qpos_adr: np.ndarray,
+def add_actuators(spec: Any, robot: RobotModel, physics: Physics, m: Any, home_qpos: np.ndarray,
                   dof_adr: np.ndarray) -> np.ndarray:
     """One velocity actuator per servoed joint with the gain ``M_ii(home) / tau`` and the
-    joint's effort limit, in :class:`RobotModel` order. Compiles ``spec`` once without them for
-    the mass matrix. Returns the gains (nv,) N m s/rad."""
+    joint's effort limit, in :class:`RobotModel` order; ``m`` is ``spec`` compiled without them
+    (the mass matrix is the same with them). Returns the gains (nv,) N m s/rad."""
     import mujoco
-    m = spec.compile()
     d = mujoco.MjData(m)
     d.qpos[:] = home_qpos
     mujoco.mj_forward(m, d)

@@ -24,8 +24,6 @@ class RealtimeMujocoRobot(RealtimeSimRobot):
     Args:
         world: the compiled :class:`~.world.MujocoWorld`.
         clock: the run's clock (``now()`` in s).
-        look: the scene's renderer the world's textures came from (its sensor noise, for
-            ``--camera-source mujoco``).
 
     Attributes:
         q, angles, velocity: MuJoCo's configuration (nq,), joint values (nv,) and velocities (nv,)
@@ -33,10 +31,9 @@ class RealtimeMujocoRobot(RealtimeSimRobot):
         stopped: :meth:`stop` was called (the actuators then brake the joints to rest).
     """
 
-    def __init__(self, world: Any, clock: Any, look: Any = None) -> None:
+    def __init__(self, world: Any, clock: Any) -> None:
         import mujoco
         super().__init__(world.robot, world.T_R, clock)
-        self.look = look
         self._step = mujoco.mj_step
         self.world = world
         self.model, self.data = world.model, world.new_data()
@@ -80,14 +77,15 @@ class LiveMujocoFrames:
     source's own; :meth:`grab` (on the frame thread) waits for it.
     """
 
-    def __init__(self, camera: Any, scene: Any, driver: RealtimeMujocoRobot, look: Any, noise: bool) -> None:
+    def __init__(self, driver: RealtimeMujocoRobot, images: bool) -> None:
         from concurrent.futures import ThreadPoolExecutor
-        self.camera = camera
-        self.model, self.world = driver.model, driver.world       # what MujocoFrames reads of a driver
+        w = driver.world
+        self.camera = w.camera
+        self.model, self.world = driver.model, w       # what MujocoFrames reads of a driver
         self._driver = driver
         self._gl = ThreadPoolExecutor(1, thread_name_prefix="mujoco-gl")
         self._frames: Any = None
-        self._make = (scene, look, noise)
+        self._images = images
         self._qpos: np.ndarray | None = driver.world.home_qpos.copy()
         self._index = 0
         self._gl.submit(self._render).result()   # the context made and the textures uploaded before the clock starts
@@ -105,8 +103,8 @@ class LiveMujocoFrames:
     def _render(self) -> Any:
         from .frames import MujocoFrames
         if self._frames is None:
-            scene, look, noise = self._make
-            self._frames = MujocoFrames(self.camera, scene, self, look, noise)
+            w = self.world
+            self._frames = MujocoFrames(w.camera, w.scene, self, w.look if self._images else None, w.physics.noise)
         return self._frames.grab()
 
     def grab(self) -> Any:
@@ -137,12 +135,12 @@ def realtime_driver(arg: str | None, *, built: Any, clock: Any) -> RealtimeMujoc
     look = built.world.renderer or scene_renderer(spec, scene, robot.camera_pose(robot.home_q))
     world = build_world(robot, scene, look, spec.camera, spec.working_distance, spec.sim.T_R, spec.sim.mujoco,
                         spec.robot.config.get("lock") or {}, render=True)
-    return RealtimeMujocoRobot(world, clock, look)
+    return RealtimeMujocoRobot(world, clock)
 
 
 def realtime_source(arg: str | None, *, built: Any, clock: Any, driver: Any) -> LiveMujocoFrames:
-    """``--camera-source mujoco``: MuJoCo renders the wrist camera of ``--driver mujoco`` (the
-    images of the run's scene and look; sensor noise as ``sim.mujoco.noise``).
+    """``--camera-source mujoco``: MuJoCo renders the wrist camera of ``--driver mujoco`` (its
+    world's scene and look; sensor noise as ``sim.mujoco.noise``; no image for the oracle).
 
     Raises:
         ConfigError: the driver is not ``mujoco``.
@@ -150,6 +148,4 @@ def realtime_source(arg: str | None, *, built: Any, clock: Any, driver: Any) -> 
     from ...errors import ConfigError
     if not isinstance(driver, RealtimeMujocoRobot):
         raise ConfigError("--camera-source mujoco renders MuJoCo's arm: it needs --driver mujoco")
-    spec = built.spec
-    return LiveMujocoFrames(spec.camera, built.world.scene, driver, driver.look if built.detector.needs_image else None,
-                            spec.sim.mujoco.noise)
+    return LiveMujocoFrames(driver, images=built.detector.needs_image)

@@ -41,6 +41,8 @@ class MujocoWorld:
             and ``qvel`` index and its velocity actuator's index.
         kv: the actuators' gains (nv,) N m s/rad; ``effort`` the torque limits (nv,), inf when none.
         camera_id: the wrist camera's MuJoCo id.
+        scene, camera, look: the scene, the camera model and the renderer whose table and objects
+            the world's textures are (its sensor noise is added to the frames).
         physics: the ``sim.mujoco`` settings.
         render: frames carry MuJoCo's images (False for a detector that needs none).
         dropped: mesh files left out of the model.
@@ -59,17 +61,20 @@ class MujocoWorld:
     kv: np.ndarray
     effort: np.ndarray
     camera_id: int
+    scene: Scene
+    camera: Camera
+    look: Renderer
     physics: Physics
     render: bool = True
     dropped: tuple[str, ...] = ()
     kinematics_error: tuple[float, float] = (0.0, 0.0)
 
-    def start(self, scene: Scene, camera: Camera, look: Renderer) -> tuple[Any, Any]:
+    def start(self) -> tuple[Any, Any]:
         """A fresh robot at home and its camera's frames (images when :attr:`render`)."""
         from .driver import MujocoRobot
         from .frames import MujocoFrames
         driver = MujocoRobot(self)
-        frames = MujocoFrames(camera, scene, driver, look if self.render else None, self.physics.noise)
+        frames = MujocoFrames(self.camera, self.scene, driver, self.look if self.render else None, self.physics.noise)
         return driver, frames
 
     def new_data(self) -> Any:
@@ -125,7 +130,7 @@ def build_world(robot: RobotModel, scene: Scene, look: Renderer, camera: Camera,
     home[qadr] = robot.home_angles
     body, in_body = _camera_mount(robot, m0, home)
     add_camera(spec, camera, body, in_body)
-    kv = add_actuators(spec, robot, physics, home, qadr, vadr)
+    kv = add_actuators(spec, robot, physics, m0, home, vadr)
     try:
         model = spec.compile()
     except Exception as exc:
@@ -137,7 +142,7 @@ def build_world(robot: RobotModel, scene: Scene, look: Renderer, camera: Camera,
         raise ConfigError(f"MuJoCo's model of {robot.name} puts the camera {err[0] * 1e3:.3g} mm and "
                           f"{np.rad2deg(err[1]):.3g} deg from Pinocchio's: the two read the file differently")
     return MujocoWorld(robot, float(T_R), substeps, model, home, qadr, vadr, acts, kv, joint_effort(robot), cam,
-                       physics, render, rs.dropped, err)
+                       scene, camera, look, physics, render, rs.dropped, err)
 
 
 def _camera_mount(robot: RobotModel, m: Any, home: np.ndarray) -> tuple[str, pin.SE3]:
