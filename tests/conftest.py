@@ -20,6 +20,12 @@ from ravs_joint.robot import RobotModel
 os.environ.setdefault("MUJOCO_GL", "egl")    # before any test imports mujoco: offscreen rendering without a display
 DATA = Path(__file__).parent / "data"
 ROBOTS = available("robots")
+#: for the wall-clock runs (``ravs-joint run``): they judge outputs and convergence, never times, so
+#: the deadline trigger is set out of reach (the machine is shared and its load is not the test's);
+#: frames and the driver's state stay watched. The triggers are tested on a manual clock
+#: (test_watchdog.py).
+NO_DEADLINE = ["--set", "watchdog.deadline_margin=10", "--set", "watchdog.deadline_misses=1000000",
+               "--set", "watchdog.frame_timeout=2"]
 
 
 @functools.lru_cache(maxsize=None)

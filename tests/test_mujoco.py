@@ -13,7 +13,7 @@ from hypothesis import HealthCheck, given, settings, strategies as st
 
 pytest.importorskip("mujoco")
 
-from conftest import arm7_args, robot                          # noqa: E402
+from conftest import NO_DEADLINE, arm7_args, robot             # noqa: E402
 from ravs_joint.cli import main                                # noqa: E402
 from ravs_joint.robot import RobotModel                        # noqa: E402
 from ravs_joint.sim.mujoco.driver import MujocoRobot           # noqa: E402
@@ -195,8 +195,8 @@ def test_servo_in_mujoco_with_a_robot_only_a_urdf_describes():
 
 
 def test_run_driver_mujoco_in_real_time(tmp_path):
-    assert main(["run", "--driver", "mujoco", "--robot", "ur5e", "--duration", "3.5", "--out", str(tmp_path / "rt"),
-                 "--quiet"]) == 0
+    assert main(["run", "--driver", "mujoco", "--robot", "ur5e", "--duration", "3.5", *NO_DEADLINE,
+                 "--out", str(tmp_path / "rt"), "--quiet"]) == 0
     r = json.loads((tmp_path / "rt" / "run.json").read_text())
     assert r["realtime_loop"]["driver"] == "mujoco" and r["ended"] == "completed"
     assert max(r["limit_ratios"].values()) <= 1 + 1e-6
@@ -206,7 +206,7 @@ def test_run_driver_mujoco_in_real_time(tmp_path):
 def test_run_on_mujocos_physics_and_mujocos_camera_in_real_time(tmp_path, capsys):
     """All OpenGL on the source's own thread: made before the clock starts, freed at the end."""
     assert main(["run", "--driver", "mujoco", "--camera-source", "mujoco", "--robot", "ur5e", "--detector", "cnn",
-                 "--duration", "3.5", "--out", str(tmp_path / "rt"), "--quiet"]) == 0
+                 "--duration", "3.5", *NO_DEADLINE, "--out", str(tmp_path / "rt"), "--quiet"]) == 0
     r = json.loads((tmp_path / "rt" / "run.json").read_text())
     assert r["realtime_loop"]["camera_source"] == "mujoco" and max(r["limit_ratios"].values()) <= 1 + 1e-6
     assert r["ended"] == "completed" and r["final_error"]["px"] < 1.0, (r["ended"], r["final_error"])

@@ -15,6 +15,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from conftest import NO_DEADLINE
 from ravs_joint.cli import main
 from ravs_joint.core.watchdog import Halt
 from ravs_joint.errors import ConfigError
@@ -28,9 +29,6 @@ from ravs_joint.sim.run import build_run, resolve_config, simulate_built
 from ravs_joint.sources import FrameRecorder
 
 ARGS = ["--robot", "ur5e", "--initial", "large", "--index", "3", "--duration", "3.5"]
-#: timing is not judged here (see the module docstring); frames and state stay watched
-NO_DEADLINE = ["--set", "watchdog.deadline_margin=10", "--set", "watchdog.deadline_misses=1000000",
-               "--set", "watchdog.frame_timeout=2"]
 
 
 @pytest.fixture(scope="module")

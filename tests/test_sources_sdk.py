@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 import pytest
 
+from conftest import NO_DEADLINE
 from ravs_joint.camera import Camera
 from ravs_joint.core import Frame, FrameSource, run_loop
 from ravs_joint.errors import DeviceError
@@ -310,10 +311,6 @@ def test_basler_errors_are_one_line(tmp_path, monkeypatch):
 
 # --- through ravs-joint run ------------------------------------------------------------------
 
-#: timing is not judged here (the machine is shared): the deadline trigger out of reach; frames and
-#: the state stay watched
-NO_DEADLINE = ["--set", "watchdog.deadline_margin=10", "--set", "watchdog.deadline_misses=1000000",
-               "--set", "watchdog.frame_timeout=2"]
 
 
 def _run_json(out):
@@ -375,7 +372,7 @@ def test_run_on_a_realsense_software_device_servoes_on_the_wall_clock(tmp_path, 
     monkeypatch.setattr(realsense.RealSenseSource, "live", staticmethod(live))
     out = tmp_path / "rs"
     assert main(["run", "--robot", "ur5e", "--driver", "sim", "--camera-source", "realsense", "--detector", "cnn",
-                 "--initial", "small", "--index", "2", "--duration", "3", *NO_DEADLINE, "--out", str(out), "--quiet"]) == 0
+                 "--initial", "small", "--index", "2", "--duration", "4", *NO_DEADLINE, "--out", str(out), "--quiet"]) == 0
     (serial, w, h, fps, strict, expected) = asked[0]
     assert (serial, w, h, fps, strict) == (None, 640, 480, 60, True) and expected.name == "d435"   # the run's camera
     run = _run_json(out)
