@@ -73,17 +73,24 @@ def make_detector(model: str, task: str | None = None, track: bool = False):
 
 
 def evaluate(detector, data: Dataset, indices: list[int], period: float = math.pi, progress: bool = True) -> Evaluation:
-    """Run ``detector`` on each image (independently: no tracking) against its first target."""
+    """Run ``detector`` on each image of ``data`` at ``indices`` (independently: no tracking)
+    against its first target."""
+    return evaluate_samples(detector, (data.load(i) for i in indices), len(indices), period, progress)
+
+
+def evaluate_samples(detector, samples: Iterable[tuple[np.ndarray, list]], count: int, period: float = math.pi,
+                     progress: bool = True) -> Evaluation:
+    """:func:`evaluate` on images already loaded: ``samples`` yields ``(image, labels)`` pairs
+    (``count`` of them, for the progress bar)."""
     ev = Evaluation(period=period)
     bar = progress_bar("image") if progress else None
-    for k, i in enumerate(indices):
-        img, labels = data.load(i)
+    for k, (img, labels) in enumerate(samples):
         detector.reset()
         w0 = time.perf_counter()
         det = detector.detect(img)
         ev.add(labels[0] if labels else None, det, time.perf_counter() - w0)
         if bar is not None:
-            bar(k + 1, len(indices))
+            bar(k + 1, count)
     return ev
 
 
@@ -222,7 +229,7 @@ def train_folder(data_dir: str, out: str, *, epochs: int = 250, batch: int = 16,
                                "hits_kept": cut.kept, "misses_refused": cut.refused}
         save(out, loc, ref, meta)
         det = load_detector("cnn", weights=out, track=False)
-        summary = evaluate(det, ds, ds.val, progress=False).summary()
+        summary = evaluate_samples(det, val, len(val), progress=False).summary()   # the images loaded above
         figures.update(summary)
         figures["off_share"] = summary["off"] / summary["targets"] if summary["targets"] else None
         figures["warnings"] = poor_figures(figures)
