@@ -123,14 +123,14 @@ def _grab_detect(source: FrameSource, detector: Detector, clock: Clock, stats: F
     return Detection(frame.t_capture, clock.now(), obb, secs)
 
 
-class FrameThread:
-    """Grabs and detects frames on a daemon thread into :attr:`slot` (the module docstring).
+class _Feed:
+    """What both feeds hold: the source, the detector, the clock, the observer and the counts.
 
     Args:
         source: any frame source; its capture times on ``clock``.
-        detector: any detector (used on this thread only).
+        detector: any detector (used on the feed's thread only).
         clock: the run's clock.
-        on_frame: called on the frame thread with each frame's detection (observers).
+        on_frame: called on the feed's thread with each frame's detection (observers).
     """
 
     def __init__(self, source: FrameSource, detector: Detector, clock: Clock,
@@ -139,6 +139,22 @@ class FrameThread:
         self.slot = LatestSlot()
         self.stats = FeedStats()
         self.on_frame = on_frame
+
+    def _next(self) -> Detection | None:
+        """The due frame grabbed and detected, its observer told; None at the end of the stream."""
+        item = _grab_detect(self.source, self.detector, self.clock, self.stats)
+        if item is not None and self.on_frame is not None:
+            self.on_frame(item)
+        return item
+
+
+class FrameThread(_Feed):
+    """Grabs and detects frames on a daemon thread into :attr:`slot` (the module docstring);
+    the arguments are :class:`_Feed`'s."""
+
+    def __init__(self, source: FrameSource, detector: Detector, clock: Clock,
+                 on_frame: Callable[[Detection], Any] | None = None) -> None:
+        super().__init__(source, detector, clock, on_frame)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="ravs-frames", daemon=True)
 
@@ -165,29 +181,20 @@ class FrameThread:
                     while (wait := t_next - self.clock.now()) > 0:
                         if self._stop.wait(min(wait, POLL)):
                             return
-                item = _grab_detect(self.source, self.detector, self.clock, self.stats)
+                item = self._next()
                 if item is None:
                     return
                 self.slot.put(item)
-                if self.on_frame is not None:
-                    self.on_frame(item)
         except BaseException as exc:     # reported to the control thread: its watchdog stops the robot
             self.stats.error = exc
         finally:
             self.stats.ended = True
 
 
-class InlineFeed:
+class InlineFeed(_Feed):
     """:class:`FrameThread`'s contract on the caller's thread: :meth:`poll` grabs and detects
     every frame due by ``now`` (for a test on a manual clock; a source that blocks in ``grab``
     would block the caller: not for live cameras)."""
-
-    def __init__(self, source: FrameSource, detector: Detector, clock: Clock,
-                 on_frame: Callable[[Detection], Any] | None = None) -> None:
-        self.source, self.detector, self.clock = source, detector, clock
-        self.stats = FeedStats()
-        self.slot = LatestSlot()
-        self.on_frame = on_frame
 
     def start(self) -> None:
         pass
@@ -195,12 +202,10 @@ class InlineFeed:
     def poll(self, now: float) -> list[Detection]:
         out: list[Detection] = []
         while not self.stats.ended and (t := self.source.next_capture()) is not None and t <= now:
-            item = _grab_detect(self.source, self.detector, self.clock, self.stats)
+            item = self._next()
             if item is None:
                 break
             out.append(item)
-            if self.on_frame is not None:
-                self.on_frame(item)
         if self.source.next_capture() is None:
             self.stats.ended = self.stats.exhausted = True
         return out

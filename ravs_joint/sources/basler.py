@@ -34,6 +34,7 @@ from ..camera import Camera
 from ..config import load_yaml
 from ..core.protocols import Frame
 from ..errors import DeviceError
+from .closing import ClosingSource
 
 INSTALL = "pip install ravs-joint[basler]"
 #: How long :meth:`BaslerSource.grab` waits for a frame (ms).
@@ -76,7 +77,7 @@ def _node(cam: Any, *names: str) -> Any:
     return None
 
 
-class BaslerSource:
+class BaslerSource(ClosingSource):
     """A :class:`~ravs_joint.core.protocols.FrameSource` over a Basler camera.
 
     Args:
@@ -189,12 +190,6 @@ class BaslerSource:
     def instant_camera(self) -> Any:
         """The pylon ``InstantCamera`` (opened, grabbing)."""
         return self._cam
-
-    def __enter__(self) -> "BaslerSource":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def start(self) -> None:
         """Start grabbing, newest image only (does nothing when grabbing)."""

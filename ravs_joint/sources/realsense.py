@@ -36,6 +36,7 @@ import numpy as np
 from ..camera import Camera
 from ..core.protocols import Frame
 from ..errors import DeviceError
+from .closing import ClosingSource
 
 INSTALL = "pip install ravs-joint[realsense]"
 #: Relative tolerance between the device's intrinsics and the servo's camera config.
@@ -82,7 +83,7 @@ def compare(device: Camera, expected: Camera, tolerance: float = TOLERANCE) -> l
     return out
 
 
-class RealSenseSource:
+class RealSenseSource(ClosingSource):
     """A :class:`~ravs_joint.core.protocols.FrameSource` over a RealSense colour stream.
 
     Args:
@@ -212,12 +213,6 @@ class RealSenseSource:
         return cls(pipeline, profile.get_stream(rs.stream.color), on_close=pipeline.stop, **kwargs)
 
     # --- the protocol -----------------------------------------------------------------------
-
-    def __enter__(self) -> "RealSenseSource":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def close(self) -> None:
         """Stop the pipeline (once)."""

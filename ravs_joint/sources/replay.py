@@ -26,6 +26,7 @@ from ..core.protocols import Frame
 from ..errors import ConfigError
 from ..perception.obb import OBB
 from .capture import open_video
+from .closing import ClosingSource
 
 IMAGE_SUFFIXES = (".png", ".jpg", ".jpeg", ".bmp", ".tif", ".tiff", ".webp")
 
@@ -50,7 +51,7 @@ def _read_timestamps(path: Path) -> np.ndarray | None:
     return t
 
 
-class ReplayFrames:
+class ReplayFrames(ClosingSource):
     """A :class:`~ravs_joint.core.protocols.FrameSource` over a recording.
 
     Args:
@@ -88,12 +89,6 @@ class ReplayFrames:
         self._times = None if times is None else times - (times[0] if times.size else 0.0) + self._start
         self._index = 0
         self._ended = False
-
-    def __enter__(self) -> "ReplayFrames":
-        return self
-
-    def __exit__(self, *exc: object) -> None:
-        self.close()
 
     def close(self) -> None:
         """Release the video file (an image folder holds nothing open)."""
