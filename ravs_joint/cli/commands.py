@@ -317,12 +317,30 @@ def _bench_speed(a: argparse.Namespace, common: dict[str, Any]) -> dict[str, Pat
     return bench_speed(a.out, speeds=speeds, robots=robots, planners=a.planners.split(","), seed=a.seed or 0, **common)
 
 
+def _bench_clock(a: argparse.Namespace) -> int:
+    from ..outdir import output_folder, replacing
+    from ..realtime.probe import bench_clock
+    priorities = _int_list(a.priorities, "--priorities") or []
+    if a.json is None:
+        bench_clock(priorities, a.period, a.duration, a.spin)
+        return EXIT_OK
+    path = Path(a.json)
+    with output_folder(path.parent, "--json"):        # an unwritable path is refused before the probes
+        rows = bench_clock(priorities, a.period, a.duration, a.spin)
+        with replacing(path) as tmp:
+            tmp.write_text(json.dumps(rows, indent=2) + "\n")
+    print(f"wrote {path}")
+    return EXIT_OK
+
+
 def cmd_bench(a: argparse.Namespace) -> int:
     from ..experiments.bench import bench_paper, bench_transfer
     from ..bars import progress_bar
     if a.bench_command == "compute":
         from ..experiments.compute import main as compute_main
         return compute_main([*(["--json", a.json] if a.json else []), *(["--quick"] if a.quick else [])])
+    if a.bench_command == "clock":
+        return _bench_clock(a)
     if a.jobs is not None and a.jobs < 1:
         raise ConfigError(f"--jobs: must be at least 1, got {a.jobs}")
     if a.address is not None and a.executor != "ray":

@@ -260,7 +260,7 @@ def build_parser() -> argparse.ArgumentParser:
     dt.add_argument("--out", required=True, help="output folder (detections.csv, annotated.mp4)")
     dt.add_argument("--quiet", action="store_true")
 
-    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV), transfer (every robot), speed (v_max sweep); compute (costs)")
+    b = sub.add_parser("bench", help="experiment grids in parallel, resumable: paper (Tables II-IV), transfer (every robot), speed (v_max sweep); compute (costs); clock (the machine's timing)")
     bsub = b.add_subparsers(dest="bench_command", required=True, parser_class=_Parser)
     bp = bsub.add_parser("paper", help="the paper's grid (2 systems x 2 tasks x 2 scenes x 2 sets x 11 runs) per planner")
     bp.add_argument("--quick", action="store_true", help="one run per cell (index 8 of each set)")
@@ -270,6 +270,13 @@ def build_parser() -> argparse.ArgumentParser:
                                          "real-time factors of a 20-s run (oracle; cnn in clutter)")
     bc.add_argument("--json", default=None, metavar="FILE", help="also write the figures to FILE (JSON)")
     bc.add_argument("--quick", action="store_true", help="few samples and 2-s runs (a smoke test)")
+    bk = bsub.add_parser("clock", help="what this machine gives a lone periodic loop: its wake-up lateness per "
+                                       "scheduling, against the watchdog's deadline margin")
+    bk.add_argument("--period", type=float, default=0.002, help="s between wake-ups (default 0.002, the UR5e's T_R)")
+    bk.add_argument("--duration", type=float, default=60.0, help="s per probe (default 60)")
+    bk.add_argument("--priorities", default="10,0", help="comma-separated SCHED_FIFO priorities, 0 normal (default 10,0)")
+    bk.add_argument("--spin", type=float, default=0.0, help="also probe busy-waiting the last SPIN s of each period")
+    bk.add_argument("--json", default=None, metavar="FILE", help="also write the rows to FILE (JSON)")
     bt = bsub.add_parser("transfer", help="the dsub task with the same weights on every robot config, small and large errors")
     bt.add_argument("--robots", default=None, help=f"comma-separated robot configs (default all: {', '.join(available('robots'))})")
     bt.add_argument("--planners", default="joint,cartesian", help="comma-separated (default joint,cartesian)")

@@ -5,5 +5,6 @@
 * :mod:`.sim_driver` — the kinematic simulated robot in real time (``--driver sim``);
 * :mod:`.frames` — frames grabbed and detected on their own thread, the rendered source;
 * :mod:`.loop` — the loop at the driver's period, its timing, the watchdog's stop;
-* :mod:`.run` — one run end to end, writing ``servo``'s run.json and trajectory.npz.
+* :mod:`.run` — one run end to end, writing ``servo``'s run.json and trajectory.npz;
+* :mod:`.probe` — the machine's own timing: a lone periodic loop's lateness (``bench clock``).
 """
