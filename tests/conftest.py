@@ -10,6 +10,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import settings
 
 from ravs_joint.camera import Camera
 from ravs_joint.config import available
@@ -18,6 +19,11 @@ from ravs_joint.experiments.robots import urdf_robot_args
 from ravs_joint.robot import RobotModel
 
 os.environ.setdefault("MUJOCO_GL", "egl")    # before any test imports mujoco: offscreen rendering without a display
+# Property tests draw the same cases every run (derandomized), so the suite judges the code and not
+# the draw; HYPOTHESIS_PROFILE=explore draws new ones (to look for failures, not for CI).
+settings.register_profile("repeatable", derandomize=True, database=None)
+settings.register_profile("explore", derandomize=False)
+settings.load_profile(os.environ.get("HYPOTHESIS_PROFILE", "repeatable"))
 DATA = Path(__file__).parent / "data"
 ROBOTS = available("robots")
 #: for the wall-clock runs (``ravs-joint run``): they judge outputs and convergence, never times, so

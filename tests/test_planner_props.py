@@ -104,6 +104,7 @@ def _boxes(draw, camera: Camera, n: int) -> list:
     return out
 
 
+#: a random draw (HYPOTHESIS_PROFILE=explore) found the case of the xfail test below
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
 def test_joint_planner_never_breaks_a_limit_on_random_robots_and_detections(data):
@@ -197,3 +198,37 @@ def test_a_joint_inside_its_margin_may_leave_it_but_not_go_deeper():
     assert Status.JOINT_LIMIT not in away.statuses and away.segment.velocity(0.1)[0] < -0.1
     deeper = guard.plan(start, RestSegment(2), 0.0, np.array([0.5, 0.5]))
     assert Status.JOINT_LIMIT in deeper.statuses and np.all(np.abs(deeper.target) < 1e-12)
+
+
+@pytest.mark.xfail(strict=True, reason="known: after a turn of the target under way, no re-plan of the four tried keeps "
+                                       "the camera within v_max (up to 1.0107 v_max, at t = 0.79 s); the joint "
+                                       "limits hold")
+def test_joint_planner_keeps_the_camera_within_v_max_when_the_target_turns_under_way():
+    """The case Hypothesis found (CI, 2026-12-17): UR5e at its own limits, 30 fps, 17 lost frames,
+    one box 200 px right of the centre at -63.8°, five at +31.4°, then lost again. The camera
+    speeds up toward v_max while the box turns; at the re-plan of 0.768 s the acceleration under
+    way leaves every try over v_max."""
+    r = robot("ur5e")
+    cart = CartesianLimits(0.05, 0.5, 10.0, 0.5, 3.0, 30.0)
+    T_R = 0.002
+    camera = Camera(640, 480, 615.0, 615.0, 320.0, 240.0, 30.0)
+
+    def box(d0, d2):
+        return OBB.make(camera.cx + 0.45 * camera.width * d0, camera.cy, 60.0, 25.0, 0.5 * np.pi * d2)
+    boxes = [None] * 17 + [box(0.696809056950348, -0.7086639084255464)] + [box(0.7217903092183415, 0.3484639615163847)] * 5
+    boxes += [None] * 7
+    core = ServoCore(make_planner(PlannerSpec(), r, cart, T_R, camera.T_D), ServoFrontEnd(ServoParams()),
+                     ImageTarget((camera.cx, camera.cy)))
+    arm = IntegratingArm(r, T_R)
+    angles, twists = [], []
+
+    def tick(state, qd):
+        angles.append(arm.angles.copy())
+        twists.append(r.camera_jacobian(state.q) @ qd)
+
+    out = run_loop(core, arm, ScriptedFrames(camera, boxes), TruthDetector(), LoopTiming(len(boxes) * camera.T_D),
+                   on_tick=tick)
+    _check(out.qd_cmd, np.array(angles), r.limits, T_R)          # the joint limits hold
+    tw = np.array(twists)
+    assert np.linalg.norm(tw[:, 3:], axis=1).max() <= 1.001 * cart.w_max
+    assert np.linalg.norm(tw[:, :3], axis=1).max() <= 1.001 * cart.v_max
