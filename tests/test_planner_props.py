@@ -105,6 +105,24 @@ def _boxes(draw, camera: Camera, n: int) -> list:
 
 
 #: a random draw (HYPOTHESIS_PROFILE=explore) found the case of the xfail test below
+def _servo(r, cart, T_R, camera, boxes):
+    """The servo core with the joint planner on ``r`` through the scripted ``boxes``: its re-plans,
+    the commanded velocities (K, nv), the arm's angles (K, nv) and the camera twists of the
+    commands at each tick's q (K, 6)."""
+    core = ServoCore(make_planner(PlannerSpec(), r, cart, T_R, camera.T_D), ServoFrontEnd(ServoParams()),
+                     ImageTarget((camera.cx, camera.cy)))
+    arm = IntegratingArm(r, T_R)
+    angles, twists = [], []
+
+    def tick(state, qd):
+        angles.append(arm.angles.copy())
+        twists.append(r.camera_jacobian(state.q) @ qd)     # the camera twist of the command, at the tick's q
+
+    out = run_loop(core, arm, ScriptedFrames(camera, boxes), TruthDetector(), LoopTiming(len(boxes) * camera.T_D),
+                   on_tick=tick)
+    return core.replans, out.qd_cmd, np.array(angles), np.array(twists)
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 @given(data=st.data())
 def test_joint_planner_never_breaks_a_limit_on_random_robots_and_detections(data):
@@ -121,20 +139,9 @@ def test_joint_planner_never_breaks_a_limit_on_random_robots_and_detections(data
     T_R = 0.002
     camera = Camera(640, 480, 615.0, 615.0, 320.0, 240.0, data.draw(st.sampled_from([30.0, 60.0])))
     boxes = _boxes(data.draw, camera, data.draw(st.integers(30, 120)))
-    core = ServoCore(make_planner(PlannerSpec(), r, cart, T_R, camera.T_D), ServoFrontEnd(ServoParams()),
-                     ImageTarget((camera.cx, camera.cy)))
-    arm = IntegratingArm(r, T_R)
-    angles, twists = [], []
-
-    def tick(state, qd):
-        angles.append(arm.angles.copy())
-        twists.append(r.camera_jacobian(state.q) @ qd)     # the camera twist of the command, at the tick's q
-
-    out = run_loop(core, arm, ScriptedFrames(camera, boxes), TruthDetector(), LoopTiming(len(boxes) * camera.T_D),
-                   on_tick=tick)
-    assert core.replans == len(boxes)
-    _check(out.qd_cmd, np.array(angles), r.limits, T_R)
-    tw = np.array(twists)
+    replans, qd, angles, tw = _servo(r, cart, T_R, camera, boxes)
+    assert replans == len(boxes)
+    _check(qd, angles, r.limits, T_R)
     # the camera's speed limits hold too, for any jumps of the detections
     assert np.linalg.norm(tw[:, :3], axis=1).max() <= 1.001 * cart.v_max
     assert np.linalg.norm(tw[:, 3:], axis=1).max() <= 1.001 * cart.w_max
@@ -217,18 +224,7 @@ def test_joint_planner_keeps_the_camera_within_v_max_when_the_target_turns_under
         return OBB.make(camera.cx + 0.45 * camera.width * d0, camera.cy, 60.0, 25.0, 0.5 * np.pi * d2)
     boxes = [None] * 17 + [box(0.696809056950348, -0.7086639084255464)] + [box(0.7217903092183415, 0.3484639615163847)] * 5
     boxes += [None] * 7
-    core = ServoCore(make_planner(PlannerSpec(), r, cart, T_R, camera.T_D), ServoFrontEnd(ServoParams()),
-                     ImageTarget((camera.cx, camera.cy)))
-    arm = IntegratingArm(r, T_R)
-    angles, twists = [], []
-
-    def tick(state, qd):
-        angles.append(arm.angles.copy())
-        twists.append(r.camera_jacobian(state.q) @ qd)
-
-    out = run_loop(core, arm, ScriptedFrames(camera, boxes), TruthDetector(), LoopTiming(len(boxes) * camera.T_D),
-                   on_tick=tick)
-    _check(out.qd_cmd, np.array(angles), r.limits, T_R)          # the joint limits hold
-    tw = np.array(twists)
+    _, qd, angles, tw = _servo(r, cart, T_R, camera, boxes)
+    _check(qd, angles, r.limits, T_R)          # the joint limits hold
     assert np.linalg.norm(tw[:, 3:], axis=1).max() <= 1.001 * cart.w_max
     assert np.linalg.norm(tw[:, :3], axis=1).max() <= 1.001 * cart.v_max
