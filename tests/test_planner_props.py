@@ -104,7 +104,7 @@ def _boxes(draw, camera: Camera, n: int) -> list:
     return out
 
 
-#: a random draw (HYPOTHESIS_PROFILE=explore) found the case of the xfail test below
+#: a random draw found the case of the test below it
 def _servo(r, cart, T_R, camera, boxes):
     """The servo core with the joint planner on ``r`` through the scripted ``boxes``: its re-plans,
     the commanded velocities (K, nv), the arm's angles (K, nv) and the camera twists of the
@@ -207,14 +207,12 @@ def test_a_joint_inside_its_margin_may_leave_it_but_not_go_deeper():
     assert Status.JOINT_LIMIT in deeper.statuses and np.all(np.abs(deeper.target) < 1e-12)
 
 
-@pytest.mark.xfail(strict=True, reason="known: after a turn of the target under way, no re-plan of the four tried keeps "
-                                       "the camera within v_max (up to 1.0107 v_max, at t = 0.79 s); the joint "
-                                       "limits hold")
 def test_joint_planner_keeps_the_camera_within_v_max_when_the_target_turns_under_way():
-    """The case Hypothesis found (CI, 2026-12-17): UR5e at its own limits, 30 fps, 17 lost frames,
-    one box 200 px right of the centre at -63.8°, five at +31.4°, then lost again. The camera
-    speeds up toward v_max while the box turns; at the re-plan of 0.768 s the acceleration under
-    way leaves every try over v_max."""
+    """The case a random draw found: UR5e at its own limits, 30 fps, 17 lost frames, one box
+    200 px right of the centre at -63.8°, five at +31.4°, then lost again. The camera speeds up
+    toward v_max while the box turns; at the re-plan of 0.768 s the acceleration under way left
+    every new target over v_max (1.0107 v_max at 0.79 s), until the planner held the previous
+    target one period more."""
     r = robot("ur5e")
     cart = CartesianLimits(0.05, 0.5, 10.0, 0.5, 3.0, 30.0)
     T_R = 0.002

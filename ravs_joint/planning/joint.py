@@ -86,6 +86,7 @@ class JointPlanner:
         self._segment: Segment = RestSegment(robot.nv)
         self._t0 = 0.0
         self._now, self._last_jacobian = 0.0, None
+        self._last_target: np.ndarray | None = None
         self._reference = None
 
     def start(self, q: np.ndarray) -> None:
@@ -93,6 +94,7 @@ class JointPlanner:
         self._segment = RestSegment(self.robot.nv)
         self._t0 = 0.0
         self._now, self._last_jacobian = 0.0, None
+        self._last_target = None
         self._reference = self.robot.camera_pose(q)
         self._held = (self._reference.rotation[:, 2], self._reference.translation)   # optical axis, position
 
@@ -194,6 +196,7 @@ class JointPlanner:
             result.segment = RuckigSegment(result.segment.trajectory, to_rest=True)
         if Status.PLAN_FAILED not in result.statuses:
             self._segment, self._t0 = result.segment, inp.t
+            self._last_target = result.target
         return ReplanResult(statuses, details, result.ruckig_result)
 
     def _camera_speed_on_the_way(self, angles: np.ndarray, tau: float, start: tuple, result):
@@ -204,7 +207,10 @@ class JointPlanner:
         it). The camera's speed is sampled at the segment's ticks (through this re-plan's
         Jacobian); above the share the segment is planned again with Ruckig, which brakes an
         acceleration time-optimally, first with the same target, then with the target scaled
-        down. The least fast of the tries is kept (``VELOCITY_SCALED`` if it is not the first)."""
+        down. When every try is still above (the target turned while the camera sped up toward
+        its limit: the acceleration under way overshoots any new target), the previous re-plan's
+        target is held one period more. The least fast of the tries is kept (``VELOCITY_SCALED``
+        if it is not the first)."""
         J, c = self._last_jacobian[1], self.cartesian
         if self._surely_within(J, start, result):
             return result
@@ -221,10 +227,21 @@ class JointPlanner:
             peak = self._camera_peak(again.segment, J)
             if peak < best_peak:
                 best, best_peak = again, peak
+        held = False
+        if best_peak > 1.0 and self._last_target is not None:
+            # the acceleration under way toward the previous target overshoots every new one (the
+            # target turned while the camera sped up): hold that target one period more, from
+            # where its own segment was planned within the limits
+            again = self.guard.plan(angles, self._segment, tau, self._last_target, start, ruckig=True)
+            if Status.PLAN_FAILED not in again.statuses:
+                peak = self._camera_peak(again.segment, J)
+                if peak < best_peak:
+                    best, best_peak, held = again, peak, True
         if best is not result:
             best.statuses.add(Status.VELOCITY_SCALED)
-            best.details[Status.VELOCITY_SCALED] = (f"re-planned to keep the camera within {SPEED_SHARE:g} of "
-                                                    f"v_max {c.v_max:g} m/s and w_max {c.w_max:g} rad/s on the way")
+            best.details[Status.VELOCITY_SCALED] = (
+                f"{'held the previous target' if held else 're-planned'} to keep the camera within {SPEED_SHARE:g} "
+                f"of v_max {c.v_max:g} m/s and w_max {c.w_max:g} rad/s on the way")
         return best
 
     def _surely_within(self, J: np.ndarray, start: tuple, result) -> bool:
