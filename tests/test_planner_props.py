@@ -104,7 +104,6 @@ def _boxes(draw, camera: Camera, n: int) -> list:
     return out
 
 
-#: a random draw found the case of the test below it
 def _servo(r, cart, T_R, camera, boxes):
     """The servo core with the joint planner on ``r`` through the scripted ``boxes``: its re-plans,
     the commanded velocities (K, nv), the arm's angles (K, nv) and the camera twists of the

@@ -38,7 +38,8 @@ def test_lateness_stats_counts_the_tail():
     late = np.r_[np.full(985, 1e-4), np.full(11, 0.007), np.full(4, 0.012)]
     s = lateness_stats(late)
     assert s["wakeups"] == 1000 and s["over_5ms"] == 15 and s["over_10ms"] == 4
-    assert s["p50_ms"] == pytest.approx(0.1) and s["max_ms"] == pytest.approx(12.0) and s["p99_ms"] == pytest.approx(7.0)
+    ms = s["lateness_ms"]
+    assert ms["p50"] == pytest.approx(0.1) and ms["max"] == pytest.approx(12.0) and ms["p99"] == pytest.approx(7.0)
     with pytest.raises(ValueError, match=r"shape \(2, 2\)"):
         lateness_stats(np.zeros((2, 2)))
 
@@ -72,7 +73,7 @@ def test_bench_clock_writes_its_rows(tmp_path, capsys):
     assert main(["bench", "clock", "--duration", "0.1", "--priorities", "0", "--json", str(out)]) == 0
     rows = json.loads(out.read_text())
     assert len(rows) == 1 and rows[0]["scheduling"] == "normal" and rows[0]["wakeups"] == 50
-    assert {"p50_ms", "p99_ms", "p99.9_ms", "max_ms", "over_5ms", "over_10ms"} <= set(rows[0])
+    assert {"lateness_ms", "over_5ms", "over_10ms"} <= set(rows[0]) and set(rows[0]["lateness_ms"]) == {"p50", "p99", "p99.9", "max"}
     text = capsys.readouterr().out
     assert format_table(rows) in text and "deadline_margin (10 ms)" in text
 

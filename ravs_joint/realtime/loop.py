@@ -72,24 +72,28 @@ class RealtimeRecord:
     frames: dict[str, Any] = field(default_factory=dict)
 
 
+def percentiles_ms(x: np.ndarray, quantiles: tuple[float, ...] = (50, 99)) -> dict[str, float | None]:
+    """Times ``x`` (s, shape ``(n,)``) in ms: ``{"p50": …, "p99": …, "max": …}`` for the given
+    ``quantiles`` (``p99.9`` for 99.9), every value None when ``x`` is empty."""
+    keys = [f"p{q:g}" for q in quantiles]
+    if not x.size:
+        return {**dict.fromkeys(keys), "max": None}
+    return {**{k: float(np.percentile(x, q)) * 1e3 for k, q in zip(keys, quantiles)}, "max": float(np.max(x)) * 1e3}
+
+
 def timing_stats(due: np.ndarray, woke: np.ndarray, sent: np.ndarray, T_R: float) -> dict[str, Any]:
     """The loop's timing in ms: the period error ``|Δsent − T_R|`` (p50, p99, max), the wake-up
     latency ``woke − due`` and the lateness ``sent − (due + T_R)`` (p50, p99, max), the missed
     deadlines (commands sent after the end of their period) and the longest run of them."""
-    def pct(x: np.ndarray) -> dict[str, float | None]:
-        if not x.size:
-            return {"p50": None, "p99": None, "max": None}
-        return {"p50": float(np.percentile(x, 50)) * 1e3, "p99": float(np.percentile(x, 99)) * 1e3,
-                "max": float(np.max(x)) * 1e3}
     late = sent - (due + T_R)
     missed = late > 0
     longest = run = 0
     for m in missed.tolist():
         run = run + 1 if m else 0
         longest = max(longest, run)
-    return {"T_R_ms": T_R * 1e3, "ticks": int(due.size), "period_error_ms": pct(np.abs(np.diff(sent) - T_R)),
-            "wake_latency_ms": pct(woke - due), "lateness_ms": pct(late), "missed_deadlines": int(np.sum(missed)),
-            "longest_missed_run": int(longest)}
+    return {"T_R_ms": T_R * 1e3, "ticks": int(due.size), "period_error_ms": percentiles_ms(np.abs(np.diff(sent) - T_R)),
+            "wake_latency_ms": percentiles_ms(woke - due), "lateness_ms": percentiles_ms(late),
+            "missed_deadlines": int(np.sum(missed)), "longest_missed_run": int(longest)}
 
 
 @contextmanager

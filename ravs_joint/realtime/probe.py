@@ -24,13 +24,16 @@ from typing import Any, Callable, Sequence
 
 import numpy as np
 
+from ..core.watchdog import WatchdogParams
 from ..errors import ConfigError
 from .clock import WallClock, thread_priority
-from .loop import quiet_interpreter
+from .loop import percentiles_ms, quiet_interpreter
 
-#: Lateness bounds (s) counted by :func:`lateness_stats`: 5 ms, and the watchdog's default
-#: ``deadline_margin`` (10 ms), past which a run stops with ``DEADLINE_MISSED``.
-BOUNDS = (0.005, 0.010)
+#: The watchdog's default ``deadline_margin`` (s): a command later than this stops a run with
+#: ``DEADLINE_MISSED``.
+MARGIN = WatchdogParams().deadline_margin
+#: Lateness bounds (s) counted by :func:`lateness_stats`: 5 ms and :data:`MARGIN`.
+BOUNDS = (0.005, MARGIN)
 
 
 @dataclass(frozen=True)
@@ -80,20 +83,20 @@ def probe_clock(params: ProbeParams, clock: Any) -> np.ndarray:
     return late
 
 
+def over_key(bound: float) -> str:
+    """The key of :func:`lateness_stats` counting wake-ups later than ``bound`` s (``over_10ms``)."""
+    return f"over_{bound * 1e3:g}ms"
+
+
 def lateness_stats(late: np.ndarray, bounds: Sequence[float] = BOUNDS) -> dict[str, Any]:
-    """``late`` (s, shape ``(n,)``) in ms: p50, p99, p99.9 and max, and how many wake-ups were
-    later than each bound (keys ``over_5ms``, ``over_10ms``, …)."""
+    """``late`` (s, shape ``(n,)``): ``lateness_ms`` {p50, p99, p99.9, max} (as the run's
+    ``realtime_loop.timing``, :func:`~.loop.percentiles_ms`), and how many wake-ups were later
+    than each bound (:func:`over_key`: ``over_5ms``, ``over_10ms``, …)."""
     late = np.asarray(late, dtype=float)
     if late.ndim != 1 or late.size == 0:
         raise ValueError(f"lateness: expected a non-empty array of shape (n,), got shape {late.shape}")
-    ms = late * 1e3
-    out: dict[str, Any] = {"wakeups": int(late.size)}
-    for name, q in (("p50", 50), ("p99", 99), ("p99.9", 99.9)):
-        out[f"{name}_ms"] = float(np.percentile(ms, q))
-    out["max_ms"] = float(ms.max())
-    for b in bounds:
-        out[f"over_{b * 1e3:g}ms"] = int(np.sum(late > b))
-    return out
+    return {"wakeups": int(late.size), "lateness_ms": percentiles_ms(late, (50, 99, 99.9)),
+            **{over_key(b): int(np.sum(late > b)) for b in bounds}}
 
 
 def probe(params: ProbeParams, clock_factory: Callable[[], Any] = WallClock) -> dict[str, Any]:
@@ -113,8 +116,9 @@ def format_table(rows: Sequence[dict[str, Any]]) -> str:
             *[f"later than {k[5:-2]} ms" for k in over]]
     lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for r in rows:
-        lines.append(f"| {r['scheduling']} | {r['spin_s'] * 1e3:g} | {r['wakeups']} | {r['p50_ms']:.3f} / {r['p99_ms']:.3f} / "
-                     f"{r['p99.9_ms']:.3f} / {r['max_ms']:.2f} | " + " | ".join(str(r[k]) for k in over) + " |")
+        ms = r["lateness_ms"]
+        lines.append(f"| {r['scheduling']} | {r['spin_s'] * 1e3:g} | {r['wakeups']} | {ms['p50']:.3f} / {ms['p99']:.3f} / "
+                     f"{ms['p99.9']:.3f} / {ms['max']:.2f} | " + " | ".join(str(r[k]) for k in over) + " |")
     return "\n".join(lines)
 
 
@@ -133,8 +137,8 @@ def bench_clock(priorities: Sequence[int], period: float, duration: float, spin:
         rows.append(probe(q))
     log(format_table(rows))
     for r in rows:
-        n = r[f"over_{BOUNDS[-1] * 1e3:g}ms"]
+        n = r[over_key(MARGIN)]
         log(f"{r['scheduling']}{', spinning' if r['spin_s'] else ''}: {n} of {r['wakeups']} wake-ups later than the "
-            f"watchdog's default deadline_margin ({BOUNDS[-1] * 1e3:g} ms)"
+            f"watchdog's default deadline_margin ({MARGIN * 1e3:g} ms)"
             + (": a run here would be stopped by the machine alone" if n else ""))
     return rows
